@@ -1,0 +1,38 @@
+# The two commands a fresh machine needs: `make demo` and `make test`.
+PY ?= python3.11
+VENV := .venv
+BIN := $(VENV)/bin
+export MPLBACKEND := Agg
+
+.PHONY: demo test venv clean samples bench
+
+$(BIN)/python:
+	$(PY) -m venv $(VENV) || python3 -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade pip
+
+# Editable installs; the stamp files make a second `make` instant.
+$(VENV)/.installed: $(BIN)/python pyproject.toml
+	$(BIN)/pip install -q -e .
+	touch $@
+
+$(VENV)/.installed-test: $(BIN)/python pyproject.toml
+	$(BIN)/pip install -q -e '.[test]'
+	touch $@ $(VENV)/.installed
+
+venv: $(VENV)/.installed
+
+demo: $(VENV)/.installed
+	$(BIN)/seedsim --version
+	PATH="$(CURDIR)/$(BIN):$$PATH" bash samples/demo.sh
+
+test: $(VENV)/.installed-test
+	$(BIN)/python -m pytest -q
+
+samples: venv
+	$(BIN)/python -m samples.generate
+
+bench: venv
+	$(BIN)/seedsim bench speed
+
+clean:
+	rm -rf $(VENV) demo runs *.egg-info

@@ -1,0 +1,1 @@
+"""Reports: read a run directory; statistics, plots, animations, HTML, comparisons, export."""

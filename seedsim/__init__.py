@@ -1,0 +1,3 @@
+"""seedsim: a seed-meter drawing in, seeds flowing and a seeding-uniformity report out."""
+
+__version__ = "0.1.0"

@@ -1,0 +1,1 @@
+"""seedsim's DEM engine for 2D superellipse seeds (numpy and numba only)."""
