@@ -1,0 +1,366 @@
+"""The `seedsim` command: a thin typer layer over the library API.
+
+Every command body imports what it needs (ezdxf, numba kernels, matplotlib) only when it runs, so
+`seedsim --help` and `seedsim --version` answer instantly. A user's mistake (a bad drawing, scene or
+run directory) ends in one line on stderr, `seedsim: error: ...`, and exit code 2 — never a
+traceback. Exit code 1 means the simulation itself stopped on an instability (its run directory is
+kept and says why); 130 an interrupted run.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+
+from seedsim import __version__
+
+__all__ = ["app", "main"]
+
+app = typer.Typer(
+    name="seedsim",
+    help="Seed-meter DEM: DXF drawing in, seeds flowing and a seeding-uniformity report out.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+bench_app = typer.Typer(help="Benchmarks: contact methods, run accuracy against time, engine speed.",
+                        no_args_is_help=True)
+app.add_typer(bench_app, name="bench")
+
+EXIT_USER_ERROR = 2
+EXIT_UNSTABLE = 1
+EXIT_INTERRUPTED = 130
+
+
+def _fail(message: str, code: int = EXIT_USER_ERROR) -> "typer.Exit":
+    typer.echo(f"seedsim: error: {message}", err=True)
+    return typer.Exit(code)
+
+
+def _user_errors() -> tuple:
+    """The exception types that mean 'the user's input is wrong' (imported lazily)."""
+    kinds: list[type] = [FileNotFoundError, FileExistsError, NotADirectoryError, IsADirectoryError]
+    for mod, name in (("cadbridge", "CadError"), ("modeler", "SceneError"),
+                      ("reports", "ReportError"), ("seedsim.pipeline", "PipelineError"),
+                      ("seedsim.sweep", "SweepError")):
+        try:
+            kinds.append(getattr(__import__(mod, fromlist=[name]), name))
+        except (ImportError, AttributeError):
+            pass
+    return tuple(kinds)
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc).strip() or type(exc).__name__
+    return " ".join(text.split())
+
+
+def _run_guarded(fn, *args, **kwargs):
+    """Call fn; turn the user's mistakes into one-line errors with exit code 2."""
+    try:
+        return fn(*args, **kwargs)
+    except typer.Exit:
+        raise
+    except Exception as exc:  # noqa: BLE001 - classified just below
+        if isinstance(exc, _user_errors()):
+            raise _fail(_one_line(exc)) from None
+        raise
+
+
+def _version_callback(value: bool) -> None:
+    if value:
+        typer.echo(f"seedsim {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: bool = typer.Option(False, "--version", "-V", callback=_version_callback,
+                                 is_eager=True, help="Print the version and exit."),
+) -> None:
+    """seedsim: simulate a precision seed meter from its CAD drawing."""
+
+
+# ---------------------------------------------------------------------------------------- inspect
+@app.command()
+def inspect(
+    drawing: Path = typer.Argument(..., help="DXF drawing of a seed meter."),
+    units: Optional[str] = typer.Option(None, "--units", "-u",
+                                        help="Units of a unitless drawing: mm, cm, m, in, ft."),
+    as_json: bool = typer.Option(False, "--json", help="Print the per-layer summary as JSON."),
+    png: Optional[Path] = typer.Option(None, "--png", help="Write a picture of the drawing."),
+) -> None:
+    """Per-layer counts, lengths and boxes of a drawing, in metres."""
+
+    def body():
+        import cadbridge
+        from cadbridge.summary import format_table, summarize
+
+        dwg = cadbridge.load(drawing, units=units)
+        for w in dwg.warnings:
+            typer.echo(f"seedsim: warning: {w}", err=True)
+        summary = summarize(dwg)
+        if as_json:
+            typer.echo(json.dumps(summary, indent=2))
+        else:
+            typer.echo(format_table(summary))
+        if png is not None:
+            from cadbridge.preview import write_png
+
+            write_png(dwg, png)
+            if not as_json:
+                typer.echo(f"picture: {png}")
+
+    _run_guarded(body)
+
+
+# -------------------------------------------------------------------------------------------- run
+def _parse_sets(items: Optional[List[str]]) -> dict:
+    out: dict = {}
+    for item in items or []:
+        if "=" not in item:
+            raise _fail(f"--set {item!r}: expected KEY=VALUE, e.g. parts.wheel.motion.rpm=40")
+        key, raw = item.split("=", 1)
+        try:
+            import tomllib
+
+            value = tomllib.loads(f"v = {raw}")["v"]
+        except Exception:  # noqa: BLE001 - a bare word is a string
+            value = raw
+        out[key.strip()] = value
+    return out
+
+
+@app.command()
+def run(
+    scene: Optional[Path] = typer.Argument(None, help="Scene file (TOML)."),
+    out: Optional[Path] = typer.Option(None, "--out", "-o", help="Run directory to create."),
+    duration: Optional[float] = typer.Option(None, "--duration", help="Simulated time [s]."),
+    max_steps: Optional[int] = typer.Option(None, "--max-steps", help="Stop after N steps."),
+    no_report: bool = typer.Option(False, "--no-report", help="Do not build the report."),
+    no_output: bool = typer.Option(False, "--no-output",
+                                   help="Run in a temporary directory and discard it (smoke tests)."),
+    seed: Optional[int] = typer.Option(None, "--seed", help="Random seed (overrides [run] seed)."),
+    sets: Optional[List[str]] = typer.Option(None, "--set",
+                                             help="Override a scene value: KEY=VALUE (dotted key)."),
+    resume: Optional[Path] = typer.Option(None, "--resume",
+                                          help="Continue an interrupted run directory."),
+    overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing run directory."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
+) -> None:
+    """Run a scene: compile it, simulate, write the run directory and its report."""
+    from seedsim import pipeline
+
+    if resume is None and scene is None:
+        raise _fail("give a SCENE file, or --resume RUN_DIR")
+    overrides = _parse_sets(sets)
+    if seed is not None:
+        overrides["run.seed"] = seed
+    if duration is not None:
+        overrides["run.duration"] = duration
+    result = _run_guarded(
+        pipeline.run_scene, scene, out=out, overrides=overrides, max_steps=max_steps,
+        report=not no_report, quiet=quiet, resume=resume, overwrite=overwrite, keep=not no_output,
+    )
+    if result.status == "failed":
+        typer.echo(f"seedsim: simulation stopped: {result.message}", err=True)
+        if result.run_dir:
+            typer.echo(f"run directory kept: {result.run_dir}", err=True)
+        raise typer.Exit(EXIT_UNSTABLE)
+    if result.status == "interrupted":
+        typer.echo(f"interrupted; resume with: seedsim run --resume {result.run_dir}", err=True)
+        raise typer.Exit(EXIT_INTERRUPTED)
+
+
+# ----------------------------------------------------------------------------------------- report
+def _parse_size(size: Optional[str]):
+    if size is None:
+        return None
+    try:
+        w, h = size.lower().split("x")
+        return int(w), int(h)
+    except ValueError:
+        raise _fail(f"--size {size!r}: expected WIDTHxHEIGHT in pixels, e.g. 960x720") from None
+
+
+@app.command()
+def report(
+    run_dir: Path = typer.Argument(..., help="A run directory."),
+    formats: Optional[str] = typer.Option(None, "--formats",
+                                          help="Animation formats, comma separated: mp4,gif."),
+    fps: Optional[int] = typer.Option(None, "--fps", help="Animation frames per second."),
+    size: Optional[str] = typer.Option(None, "--size", help="Animation size WxH in pixels."),
+) -> None:
+    """Rebuild a run's statistics, plots, animations and report.html from its directory."""
+    from seedsim import pipeline
+
+    fmts = None if formats is None else tuple(f.strip() for f in formats.split(",") if f.strip())
+    path = _run_guarded(pipeline.build_report, run_dir, formats=fmts, fps=fps,
+                        size=_parse_size(size))
+    typer.echo(f"report: {path}")
+
+
+@app.command()
+def compare(
+    run_dirs: List[Path] = typer.Argument(..., help="Two or more run directories."),
+    out: Path = typer.Option(Path("comparison"), "--out", "-o", help="Output directory."),
+) -> None:
+    """Compare runs side by side: one table, overlaid histograms, bar charts of each index."""
+
+    def body():
+        from reports.compare import write_comparison
+
+        return write_comparison([Path(p) for p in run_dirs], out)
+
+    path = _run_guarded(body)
+    typer.echo(f"comparison: {path}")
+
+
+@app.command()
+def export(
+    run_dir: Path = typer.Argument(..., help="A run directory."),
+    vtk: bool = typer.Option(False, "--vtk", help="ParaView time series (.pvd + .vtp)."),
+    csv: bool = typer.Option(False, "--csv", help="Per-frame seed table (CSV)."),
+    out: Optional[Path] = typer.Option(None, "--out", "-o", help="Output directory."),
+) -> None:
+    """Export a run for ParaView (--vtk) or spreadsheets (--csv)."""
+    if not (vtk or csv):
+        raise _fail("choose --vtk and/or --csv")
+
+    def body():
+        from reports import export as ex
+
+        target = Path(out) if out else Path(run_dir) / "export"
+        written = []
+        if vtk:
+            written.append(ex.export_vtk(run_dir, target))
+        if csv:
+            target.mkdir(parents=True, exist_ok=True)
+            written.append(ex.export_csv(run_dir, target / "seeds.csv"))
+        return written
+
+    for p in _run_guarded(body):
+        typer.echo(f"wrote {p}")
+
+
+# ------------------------------------------------------------------------------------------ sweep
+@app.command()
+def sweep(
+    sweep_file: Path = typer.Argument(..., help="Sweep file (TOML): a base scene and variants."),
+    out: Optional[Path] = typer.Option(None, "--out", "-o", help="Sweep directory."),
+    workers: Optional[int] = typer.Option(None, "--workers", "-j",
+                                          help="Local worker processes (default: cores)."),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler",
+                                            help="Dask scheduler address, e.g. tcp://host:8786."),
+    max_steps: Optional[int] = typer.Option(None, "--max-steps", help="Stop each run after N steps."),
+    no_report: bool = typer.Option(False, "--no-report", help="No per-variant reports."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="Less output."),
+) -> None:
+    """Run design variants in parallel and write one comparison report."""
+    from seedsim import sweep as sw
+
+    summary = _run_guarded(sw.run_sweep, sweep_file, out=out, workers=workers,
+                           scheduler=scheduler, max_steps=max_steps, report=not no_report,
+                           quiet=quiet)
+    failed = [v for v in summary.variants if v.status != "finished"]
+    for v in summary.variants:
+        typer.echo(f"{v.name:<24} {v.status:<12} {v.message}")
+    if summary.comparison:
+        typer.echo(f"comparison: {summary.comparison}")
+    if failed:
+        raise typer.Exit(EXIT_UNSTABLE)
+
+
+# ------------------------------------------------------------------------------------------ bench
+@bench_app.command("speed")
+def bench_speed(
+    as_json: bool = typer.Option(False, "--json", help="Print rows as JSON."),
+    threads: Optional[List[int]] = typer.Option(None, "--threads", help="Thread counts."),
+    n: Optional[List[int]] = typer.Option(None, "--n", help="Particle counts (default 1000 4000)."),
+    quick: bool = typer.Option(False, "--quick", help="Short windows, for a smoke test."),
+) -> None:
+    """Particle-steps per CPU-second on the peers' disc-settling scene (and superellipses)."""
+
+    def body():
+        from seedsim import bench_speed
+
+        kwargs = {"quick": quick}
+        if threads:
+            kwargs["threads"] = tuple(threads)
+        if n:
+            kwargs["n"] = tuple(n)
+        return bench_speed.run(**kwargs)
+
+    rows = _run_guarded(body)
+    _print_rows(rows, as_json)
+
+
+@bench_app.command("contact")
+def bench_contact(
+    as_json: bool = typer.Option(False, "--json", help="Print rows as JSON."),
+    n_pairs: int = typer.Option(20000, "--pairs", help="Random overlapping pairs."),
+    plot: Optional[Path] = typer.Option(None, "--plot", help="Write the time-against-error plot."),
+) -> None:
+    """Every narrow-phase method x tolerance: ns per contact, error, failures."""
+
+    def body():
+        from seedsim import bench_contact
+
+        rows = bench_contact.run(n_pairs=n_pairs)
+        if plot is not None:
+            bench_contact.plot(rows, plot)
+        return rows
+
+    _print_rows(_run_guarded(body), as_json)
+
+
+@bench_app.command("run")
+def bench_run(
+    as_json: bool = typer.Option(False, "--json", help="Print rows as JSON."),
+    quick: bool = typer.Option(False, "--quick", help="Smaller scene, for a smoke test."),
+) -> None:
+    """A standard scene at several dt / tolerance / method settings against a converged run."""
+
+    def body():
+        from seedsim import bench_run as br
+
+        return br.run(quick=quick)
+
+    _print_rows(_run_guarded(body), as_json)
+
+
+def _print_rows(rows: list, as_json: bool) -> None:
+    if as_json:
+        typer.echo(json.dumps(rows, indent=2))
+        return
+    if not rows:
+        typer.echo("(no rows)")
+        return
+    keys = list(rows[0].keys())
+
+    def fmt(v):
+        if isinstance(v, float):
+            return f"{v:.4g}"
+        return str(v)
+
+    widths = [max(len(k), *(len(fmt(r.get(k, ""))) for r in rows)) for k in keys]
+    typer.echo("  ".join(k.ljust(w) for k, w in zip(keys, widths)))
+    for r in rows:
+        typer.echo("  ".join(fmt(r.get(k, "")).ljust(w) for k, w in zip(keys, widths)))
+
+
+def main() -> None:
+    """Console-script entry point."""
+    try:
+        app()
+    except KeyboardInterrupt:
+        typer.echo("seedsim: interrupted", err=True)
+        sys.exit(EXIT_INTERRUPTED)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,316 @@
+"""The one-scene pipeline: scene file -> Model -> simulation -> run directory -> report.
+
+`run_scene` is what `seedsim run` calls, and what every sweep worker calls for one variant. It
+writes frames and events as the engine produces them (through `reports.run_io.RunWriter`), so a run
+that is interrupted (Ctrl-C, SIGTERM) or stopped by an instability keeps everything it computed;
+`run.json` then says `interrupted` or `failed`, and `run_scene(resume=DIR)` continues an
+interrupted run from its last checkpoint to the same result as an uninterrupted run.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import platform
+import shutil
+import signal
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+__all__ = ["PipelineError", "RunOutcome", "run_scene", "build_report", "model_fingerprint"]
+
+
+class PipelineError(ValueError):
+    """A user's mistake at the pipeline level (an output directory in the way, a bad resume)."""
+
+
+@dataclass
+class RunOutcome:
+    """What one run ended with. `run_dir` is None for a `keep=False` run."""
+
+    status: str
+    message: str = ""
+    run_dir: Path | None = None
+    steps: int = 0
+    t_end: float = 0.0
+    counters: dict = field(default_factory=dict)
+    wall_s: float = 0.0
+
+
+def _versions() -> dict:
+    import importlib.metadata as md
+
+    out = {"python": platform.python_version()}
+    for pkg in ("seedsim", "numpy", "numba", "ezdxf", "shapely", "h5py"):
+        try:
+            out[pkg] = md.version(pkg)
+        except md.PackageNotFoundError:
+            out[pkg] = None
+    return out
+
+
+def model_fingerprint(model) -> str:
+    """SHA-256 over the Model's arrays and scalars: a resumed run must use the very same model."""
+    import dataclasses
+
+    import numpy as np
+
+    h = hashlib.sha256()
+    for f in dataclasses.fields(model):
+        v = getattr(model, f.name)
+        h.update(f.name.encode())
+        if isinstance(v, np.ndarray):
+            h.update(str(v.dtype).encode())
+            h.update(str(v.shape).encode())
+            h.update(np.ascontiguousarray(v).tobytes())
+        else:
+            h.update(repr(v).encode())
+    return h.hexdigest()
+
+
+def _default_out(scene_path: Path) -> Path:
+    base = Path("runs") / scene_path.stem
+    candidate, k = base, 2
+    while candidate.exists():
+        candidate = base.with_name(f"{base.name}-{k}")
+        k += 1
+    return candidate
+
+
+class _StopFlag:
+    """Set by SIGINT/SIGTERM; the engine polls it between chunks and returns cleanly."""
+
+    def __init__(self) -> None:
+        self.raised = False
+        self._old: dict = {}
+
+    def __call__(self) -> bool:
+        return self.raised
+
+    def _handler(self, signum, frame):  # noqa: ARG002 - signal signature
+        if self.raised:  # a second Ctrl-C: the user insists
+            raise KeyboardInterrupt
+        self.raised = True
+
+    def __enter__(self):
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            try:
+                self._old[sig] = signal.signal(sig, self._handler)
+            except ValueError:  # not the main thread (e.g. a Dask worker): no handlers
+                pass
+        return self
+
+    def __exit__(self, *exc):
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+        return False
+
+
+class _Progress:
+    """A rich progress bar: simulated time, seeds alive, steps/s and ETA."""
+
+    def __init__(self, duration: float, quiet: bool, label: str):
+        self.quiet = quiet
+        self.duration = duration
+        self._bar = None
+        self._t0 = time.perf_counter()
+        if quiet:
+            return
+        from rich.progress import (BarColumn, Progress, TextColumn, TimeRemainingColumn)
+
+        self._bar = Progress(
+            TextColumn("[bold]{task.description}"),
+            BarColumn(),
+            TextColumn("t = {task.fields[t]:.3f} / {task.total:.3f} s"),
+            TextColumn("seeds {task.fields[alive]}"),
+            TextColumn("{task.fields[sps]:.0f} steps/s"),
+            TimeRemainingColumn(),
+            transient=False,
+        )
+        self._task = self._bar.add_task(label, total=duration, t=0.0, alive=0, sps=0.0)
+
+    def __enter__(self):
+        if self._bar is not None:
+            self._bar.__enter__()
+        return self
+
+    def __exit__(self, *exc):
+        if self._bar is not None:
+            self._bar.__exit__(*exc)
+        return False
+
+    def update(self, t: float, alive: int, steps: int) -> None:
+        if self._bar is None:
+            return
+        elapsed = max(time.perf_counter() - self._t0, 1e-9)
+        self._bar.update(self._task, completed=min(t, self.duration), t=t, alive=alive,
+                         sps=steps / elapsed)
+
+
+def _writer_meta(scene, info, model, scene_path: Path | None, overrides: dict) -> dict:
+    return {
+        "status": "running",
+        "scene_file": str(Path(scene_path).resolve()) if scene_path else None,
+        "overrides": overrides,
+        "scene": info["scene_dict"],
+        "versions": _versions(),
+        "seed": int(model.seed),
+        "dt": float(model.dt),
+        "duration": float(model.duration),
+        "output_interval": float(model.output_interval),
+        "method": model.method,
+        "n_seeds": int(model.n_particles),
+        "model_sha256": model_fingerprint(model),
+        "report": {
+            "forward_speed_kmh": info.get("forward_speed_kmh"),
+            "cells": info.get("cells"),
+            "wheel_rpm": info.get("wheel_rpm"),
+            "formats": list(info.get("formats", ("mp4", "gif"))),
+            "sensor": info.get("report_sensor"),
+        },
+        "machine": {"cpus": os.cpu_count(), "platform": platform.platform()},
+    }
+
+
+def _compile(scene_path: Path, overrides: dict):
+    from modeler import load_scene
+    from modeler.compile import compile_scene
+
+    scene = load_scene(scene_path, overrides=overrides or None)
+    model, info = compile_scene(scene)
+    return scene, model, info
+
+
+def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=True, quiet=False,
+              resume=None, overwrite=False, keep=True) -> RunOutcome:
+    """Run one scene end to end.
+
+    Args:
+        scene_path: scene TOML file (ignored when `resume` is given: the run directory knows it).
+        out: run directory to create (default `runs/<scene name>`, never an existing one).
+        overrides: dotted scene keys to override, e.g. {"parts.wheel.motion.rpm": 40}.
+        max_steps: stop after this many steps (the run is then "finished" early, and says so).
+        report: build stats, plots, animations and report.html afterwards.
+        quiet: no progress bar.
+        resume: an interrupted run directory to continue.
+        overwrite: replace an existing `out` directory.
+        keep: False runs in a temporary directory that is deleted afterwards (smoke tests).
+    """
+    from reports.run_io import RunWriter, open_run
+    from solver.engine import simulate
+
+    overrides = dict(overrides or {})
+    resume_state = None
+    if resume is not None:
+        run_dir = Path(resume)
+        if not (run_dir / "run.json").exists():
+            raise PipelineError(f"{run_dir}: not a run directory (no run.json)")
+        meta = json.loads((run_dir / "run.json").read_text())
+        if meta.get("status") == "finished":
+            raise PipelineError(f"{run_dir}: the run has already finished; nothing to resume")
+        if not meta.get("scene_file"):
+            raise PipelineError(f"{run_dir}/run.json: no scene_file recorded; cannot resume")
+        scene_path = Path(meta["scene_file"])
+        overrides = meta.get("overrides") or {}
+        scene, model, info = _compile(scene_path, overrides)
+        if model_fingerprint(model) != meta.get("model_sha256"):
+            raise PipelineError(
+                f"{run_dir}: the scene or its drawing changed since the run started "
+                f"({scene_path}); resume needs the same model")
+        rd = open_run(run_dir)
+        resume_state = rd.checkpoint()
+        if resume_state is None:
+            raise PipelineError(f"{run_dir}: no checkpoint.npz to resume from")
+        writer = RunWriter.reopen(run_dir)
+    else:
+        if scene_path is None:
+            raise PipelineError("no scene file given")
+        scene_path = Path(scene_path)
+        if not scene_path.exists():
+            raise FileNotFoundError(f"{scene_path}: scene file not found")
+        scene, model, info = _compile(scene_path, overrides)
+        if not keep:
+            run_dir = Path(tempfile.mkdtemp(prefix="seedsim-run-")) / "run"
+        elif out is None:
+            run_dir = _default_out(scene_path)
+        else:
+            run_dir = Path(out)
+            if run_dir.exists() and any(run_dir.iterdir()):
+                if not overwrite:
+                    raise PipelineError(
+                        f"{run_dir}: output directory exists and is not empty; choose another "
+                        f"--out or pass --overwrite")
+                shutil.rmtree(run_dir)
+        writer = RunWriter(
+            run_dir,
+            shape=model.shape, kind=model.kind, kind_names=list(model.kind_names),
+            wall_kind=model.wall_kind, wall_params=model.wall_params, wall_part=model.wall_part,
+            part_center=model.part_center, part_names=list(model.part_names),
+            sensor_line=model.sensor_line, sensor_names=list(model.sensor_names),
+            meta=_writer_meta(scene, info, model, scene_path, overrides),
+        )
+
+    t_wall = time.perf_counter()
+    steps_seen = [0]
+
+    def on_frame(frame):
+        writer.append_frame(frame.t, frame.pos, frame.theta, frame.vel, frame.omega, frame.alive,
+                            frame.part_angle, frame.part_offset)
+        if getattr(frame, "state", None) is not None:
+            writer.save_checkpoint(frame.state)
+        steps_seen[0] = int(getattr(frame, "step", steps_seen[0]))
+        progress.update(float(frame.t), int(frame.alive.sum()), steps_seen[0])
+
+    def on_events(rows):
+        writer.append_events(rows)
+
+    label = Path(scene_path).stem if scene_path else run_dir.name
+    result = None
+    try:
+        with _StopFlag() as stop, _Progress(model.duration, quiet, label) as progress:
+            result = simulate(model, on_frame=on_frame, on_events=on_events, max_steps=max_steps,
+                              stop=stop, resume=resume_state)
+    except KeyboardInterrupt:
+        writer.finish("interrupted", "interrupted by the user (second Ctrl-C)",
+                      wall_s=time.perf_counter() - t_wall)
+        raise
+    except Exception as exc:
+        writer.finish("failed", f"{type(exc).__name__}: {exc}", wall_s=time.perf_counter() - t_wall)
+        raise
+    wall = time.perf_counter() - t_wall
+    status = result.status
+    message = result.message
+    if status == "finished" and max_steps is not None and result.t_end < model.duration - 0.5 * model.dt:
+        message = message or f"stopped after --max-steps {max_steps} at t = {result.t_end:.6g} s"
+    writer.finish(status, message, steps=int(result.steps), t_end=float(result.t_end),
+                  counters=dict(result.counters), timings=dict(result.timings), wall_s=wall)
+    outcome = RunOutcome(status=status, message=message, run_dir=run_dir, steps=int(result.steps),
+                         t_end=float(result.t_end), counters=dict(result.counters), wall_s=wall)
+    if report and status in ("finished", "failed", "interrupted"):
+        build_report(run_dir, quiet=quiet)
+    if not keep:
+        shutil.rmtree(run_dir.parent, ignore_errors=True)
+        outcome.run_dir = None
+    elif not quiet:
+        print(f"run directory: {run_dir}  ({status}; {result.steps} steps, {wall:.1f} s)")
+    return outcome
+
+
+def build_report(run_dir, *, formats=None, fps=None, size=None, quiet=True) -> Path:
+    """Statistics, plots, animations and report.html from a run directory alone."""
+    from reports.html import write_report
+
+    run_dir = Path(run_dir)
+    if not (run_dir / "run.json").exists():
+        raise PipelineError(f"{run_dir}: not a run directory (no run.json)")
+    kwargs = {}
+    if formats is not None:
+        kwargs["formats"] = formats
+    if fps is not None:
+        kwargs["fps"] = fps
+    if size is not None:
+        kwargs["size"] = size
+    return Path(write_report(run_dir, **kwargs))
