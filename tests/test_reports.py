@@ -1,0 +1,151 @@
+"""report.html, plots and the comparison report: self-contained pages with every section."""
+
+import base64
+import json
+import re
+
+import imageio.v3 as iio3
+import numpy as np
+import pytest
+
+from reports import ReportError, write_comparison, write_report
+from reports.plots import write_plots
+from reports.run_io import RunWriter
+from reports.stats import compute_stats
+from reports.synthetic import write_synthetic_run
+
+T = 0.1  # 3.6 km/h, 60 rpm, 10 cells → T = 0.1 s, Xr = 0.1 m
+REPORT = {"forward_speed_kmh": 3.6, "cells": 10, "wheel_rpm": 60.0, "formats": ["mp4", "gif"]}
+SECTIONS = ("status", "summary", "animation", "statistics", "cells", "plots", "counters")
+
+
+def _event_run(path, ratios, *, status="finished", message="", report=REPORT, frames=4):
+    """A run with 1 seed moving through `frames` frames and events at gaps ratios · T."""
+    times = 1.0 + T * np.concatenate([[0.0], np.cumsum(ratios)]) if ratios is not None else []
+    w = RunWriter(path, shape=np.array([[0.01, 0.006, 2.5, 2.5]]), kind=[0], kind_names=["soy"],
+                  wall_kind=[0, 1], wall_params=np.array([[-0.1, -0.1, 0.1, -0.1, 0, 0, 0, 0],
+                                                          [0, 0, 0.05, 0, np.pi, 0, 0, 0]]),
+                  wall_part=[0, 1], part_center=np.zeros((2, 2)), part_names=["housing", "wheel"],
+                  sensor_line=np.array([[-0.1, -0.08, 0.1, -0.08]]), sensor_names=["outlet"],
+                  meta={"scene": {"name": "test scene", "drawing": "meter.dxf",
+                                  "citation": "see https://example.org/soy"}, "dt": 2e-5,
+                        "steps": 1234, "report": report,
+                        "timings": {"compile_s": 1.5, "loop_s": 2.5}})
+    w.append_events([(t, 0, 0, 0, -0.08, 0, -1, -1) for t in times])  # downward
+    for k in range(frames):
+        w.append_frame(0.05 * k, [[0.01 * k, 0.0]], [0.3 * k], [[0.2, 0.0]], [1.0], [True],
+                       [0.0, 0.4 * k], np.zeros((2, 2)))
+    if status == "running":
+        w.close()
+    else:
+        w.finish(status, message, counters={"pp_fallbacks": 3, "wall_failures": 0,
+                                            "removed_sensor": 1, "left_domain": 0})
+    return path
+
+
+def _assert_self_contained(html, images=True):
+    assert "http" not in html
+    assert "<script" not in html and "<link" not in html and "@import" not in html
+    srcs = re.findall(r'src="([^"]*)"', html)
+    assert all(s.startswith("data:") for s in srcs)
+    assert bool(srcs) == images
+    assert "url(" not in html
+
+
+def test_report_holds_every_section_self_contained(tmp_path):
+    run = _event_run(tmp_path / "run", [1, 1, 0.2, 0.8, 2, 1, 1])
+    path = write_report(run, size=(160, 120), fps=5)
+    html = path.read_text(encoding="utf-8")
+    for sid in SECTIONS:
+        assert f'id="{sid}"' in html
+    _assert_self_contained(html)
+    # the animation is embedded as MP4 video and GIF image, and decodes to the 4 frames
+    mp4 = re.search(r'<video[^>]*src="data:video/mp4;base64,([^"]+)"', html)
+    gif = re.search(r'src="data:image/gif;base64,([^"]+)"', html)
+    assert mp4 and gif
+    frames = iio3.imread(base64.b64decode(gif.group(1)), index=None, extension=".gif")
+    assert len(frames) == 4
+    assert len(re.findall(r'src="data:image/png;base64,', html)) == 4
+    # the statistics on the page are those of stats.json: spacings 1 1 0.2 0.8 2 1 1 Xr →
+    # multiples 1/7, miss 1/7, QFI 5/7
+    stats = json.loads((run / "stats.json").read_text())
+    assert stats["quality_of_feed_index"] == pytest.approx(500 / 7)
+    assert f"{500 / 7:.2f}" in html and f"{100 / 7:.2f}" in html
+    assert "JB/T 10293" in html and "pass" in html and "fail" in html
+    assert "合格指数" in html
+    # counters
+    assert "pp_fallbacks" in html and "1234" in html and "4.000" in html  # wall time 1.5 + 2.5
+    assert "test scene" in html and "meter.dxf" in html
+    assert "&#104;ttps://example.org/soy" in html  # user text kept, rendered the same, no link
+    for name in ("spacing_hist", "discharge", "cell_fill", "flow"):
+        assert (run / f"{name}.png").stat().st_size > 1000
+    assert (run / "animation.mp4").exists() and (run / "animation.gif").exists()
+
+
+def test_report_of_interrupted_run_with_one_seed(tmp_path):
+    run = _event_run(tmp_path / "run", [], status="interrupted", message="stopped by Ctrl-C")
+    html = write_report(run, formats=["gif"], size=(96, 64)).read_text(encoding="utf-8")
+    assert 'class="banner interrupted"' in html and "stopped by Ctrl-C" in html
+    assert "too few seeds crossed the sensor (1)" in html
+    for sid in SECTIONS:
+        assert f'id="{sid}"' in html
+    _assert_self_contained(html)
+    assert "<video" not in html
+
+
+def test_report_without_report_settings_or_frames(tmp_path):
+    run = _event_run(tmp_path / "run", [1, 1], status="running", frames=0,
+                     report={"forward_speed_kmh": 3.6})
+    html = write_report(run).read_text(encoding="utf-8")
+    assert 'class="banner running"' in html
+    assert "report.cells missing" in html
+    assert "no frames" in html
+    _assert_self_contained(html, images=False)
+    with pytest.raises(ReportError, match="no such run directory"):
+        write_report(tmp_path / "nope")
+
+
+def test_plots_without_data_still_render(tmp_path):
+    st = compute_stats({"time": np.array([]), "sensor": np.array([], int),
+                        "direction": np.array([], int)},
+                       forward_speed_kmh=3.6, cells=10, wheel_rpm=60.0)
+    paths = write_plots(st, tmp_path)
+    for p in paths.values():
+        img = iio3.imread(p)
+        assert img.ndim == 3 and img.shape[0] > 100
+
+
+def test_comparison(tmp_path):
+    a = _event_run(tmp_path / "a", [1.0] * 10)
+    b = _event_run(tmp_path / "b", [1, 0.3, 0.7, 2, 1, 1, 1, 1, 3, 1])
+    (tmp_path / "broken").mkdir()
+    path = write_comparison([a, b, tmp_path / "broken"], tmp_path / "cmp",
+                            labels=["ideal", "worn", "broken"])
+    data = json.loads((tmp_path / "cmp" / "comparison.json").read_text())
+    runs = {r["label"]: r for r in data["runs"]}
+    assert runs["ideal"]["quality_of_feed_index"] == pytest.approx(100.0)
+    # worn: 10 spacings, multiple 0.3; misses 2 and 3 → D 10 %, M 20 %, A 70 %
+    assert runs["worn"]["multiples_index"] == pytest.approx(10.0)
+    assert runs["worn"]["miss_index"] == pytest.approx(20.0)
+    assert runs["worn"]["quality_of_feed_index"] == pytest.approx(70.0)
+    assert runs["ideal"]["all_pass"] is True and runs["worn"]["all_pass"] is False
+    assert "no run.json" in runs["broken"]["error"]
+    html = path.read_text(encoding="utf-8")
+    _assert_self_contained(html)
+    for label in ("ideal", "worn", "broken"):
+        assert label in html
+    assert len(re.findall(r'src="data:image/png;base64,', html)) == 2
+    assert (tmp_path / "cmp" / "comparison_hist.png").exists()
+    with pytest.raises(ReportError, match="no run directories"):
+        write_comparison([], tmp_path / "cmp2")
+
+
+def test_synthetic_run_report_end_to_end(tmp_path):
+    run = tmp_path / "syn"
+    info = write_synthetic_run(run, n_seeds=16, n_frames=15, dt_frame=0.02)
+    path = write_report(run, formats=["mp4"], size=(128, 96), max_frames=5)
+    stats = json.loads((run / "stats.json").read_text())
+    assert stats["n_events"] == int(np.isfinite(info["t_cross"]).sum())
+    np.testing.assert_allclose(stats["event_times"],
+                               np.sort(info["t_cross"][np.isfinite(info["t_cross"])]))
+    _assert_self_contained(path.read_text(encoding="utf-8"))
