@@ -223,7 +223,7 @@ def compare(
 @app.command()
 def export(
     run_dir: Path = typer.Argument(..., help="A run directory."),
-    vtk: bool = typer.Option(False, "--vtk", help="ParaView time series (.pvd + .vtp)."),
+    vtk: bool = typer.Option(False, "--vtk", help="ParaView time series (.pvd + one .vtu per frame)."),
     csv: bool = typer.Option(False, "--csv", help="Per-frame seed table (CSV)."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Output directory."),
 ) -> None:
