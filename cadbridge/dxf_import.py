@@ -1,0 +1,530 @@
+"""Read a DXF file into a `Drawing`: exact wall primitives per layer, world frame, metres.
+
+`load(path, units=None, *, spline_tol=None, gap_tol=None, near_gap_tol=None) -> Drawing`.
+ezdxf is imported here and nowhere else in the project.
+
+What becomes what:
+    LINE                  Segment (refused if its two ends differ in z: out of the xy-plane)
+    ARC, CIRCLE           Arc (a circle is one full Arc, start 0, end 2π)
+    LWPOLYLINE, 2D POLYLINE  Segments and exact Arcs from the bulges (either sign), closed flag
+                          honoured, zero-length pieces dropped with a warning
+    3D POLYLINE           Segments, if all vertices share one z
+    ELLIPSE               EllipticArc (parameters are eccentric anomalies)
+    SPLINE                Segments, flattened to `spline_tol`; closed splines are closed
+                          (ezdxf issue #851)
+    INSERT, MINSERT       expanded recursively with ezdxf's `virtual_entities()` (which turns
+                          non-uniformly scaled circles/arcs into ellipses and gives mirrored
+                          children the extrusion (0,0,-1)); block content on layer "0" takes the
+                          layer of the INSERT that places it, recursively
+    anything else         skipped, counted by DXF type (TEXT, MTEXT, DIMENSION, HATCH, POINT ...);
+                          a DIMENSION is counted once, never expanded
+
+OCS: ARC, CIRCLE, LWPOLYLINE, 2D POLYLINE and ELLIPSE may have the extrusion (0,0,-1) (mirrored
+geometry). With that extrusion the OCS x axis is the world -x axis (arbitrary axis algorithm), so an
+OCS point (x, y) is the world point (-x, y), an OCS CCW arc from a0 to a1 is the world CCW arc from
+π - a1 to π - a0, and a bulge changes sign. Any other extrusion is out of the xy-plane and refused.
+Constant elevation (z) is projected away.
+
+Handles: a top-level entity's own handle; block content "INSERT/child" (e.g. "2F/1A", nested
+"2F/30/1A"), where child is the handle of the entity in the block definition ("?" if unknown).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from cadbridge.chains import CHORD_TOL, GAP_TOL, NEAR_GAP_TOL, build_chains, chain_polygon
+from cadbridge.errors import CadError
+from cadbridge.primitives import (
+    TWO_PI,
+    Arc,
+    Drawing,
+    Layer,
+    Segment,
+    Source,
+    make_arc,
+    make_elliptic_arc,
+)
+from cadbridge.units import resolve_units
+
+__all__ = ["load", "SPLINE_TOL", "DEGENERATE_TOL", "PLANE_TOL"]
+
+# Default spline flattening tolerance [m]: 1 % of a ~1 mm seed.
+SPLINE_TOL = 1e-5
+# A line, radius or polyline piece shorter than this [m] is degenerate (dropped with a warning).
+DEGENERATE_TOL = 1e-9
+# Relative tolerance for "parallel to the xy-plane" (extrusion components, z differences / size).
+PLANE_TOL = 1e-9
+
+# Skipped types that DO draw lines or areas a designer may have meant as walls: skipping them is
+# warned about (annotations such as TEXT or DIMENSION are skipped silently, only counted).
+SHAPE_TYPES = frozenset({
+    "SOLID", "TRACE", "3DFACE", "MLINE", "REGION", "3DSOLID", "BODY", "SURFACE", "HELIX", "RAY",
+    "XLINE", "MESH", "ACAD_PROXY_ENTITY", "POLYLINE",
+})
+_DWG_MAGIC = b"AC10"
+_BINARY_DXF = b"AutoCAD Binary DXF"
+
+
+def load(path, units: str | None = None, *, spline_tol: float | None = None,
+         gap_tol: float | None = None, near_gap_tol: float | None = None) -> Drawing:
+    """Read a DXF drawing.
+
+    Args:
+        path: the .dxf file (str or Path).
+        units: the drawing unit ("mm", "cm", "m", "in", "ft", ...). Required when the file has no
+            `$INSUNITS`; when given for a file that has units it overrides them (with a warning).
+        spline_tol: maximum deviation [m] of flattened splines from the true curve (default 1e-5).
+        gap_tol: end points closer than this [m] are joined into chains (default 1e-6).
+        near_gap_tol: chain ends closer than this [m] but not joined are reported as near gaps
+            (default 5e-4).
+
+    Returns:
+        Drawing with layers of Segments / Arcs / EllipticArcs in metres (world frame), loops
+        (shapely Polygons), open chains, near gaps, skipped-entity counts and warnings.
+
+    Raises:
+        CadError: one line naming the file (and entity handle) for every user-facing failure.
+    """
+    spath = str(path)
+    spline_tol = SPLINE_TOL if spline_tol is None else float(spline_tol)
+    gap_tol = GAP_TOL if gap_tol is None else float(gap_tol)
+    near_gap_tol = NEAR_GAP_TOL if near_gap_tol is None else float(near_gap_tol)
+    for name, val in (("spline_tol", spline_tol), ("gap_tol", gap_tol),
+                      ("near_gap_tol", near_gap_tol)):
+        if not (val > 0.0 and math.isfinite(val)):
+            raise CadError(f"{spath}: {name} must be a positive length in metres, got {val!r}")
+
+    doc, warnings = _read(Path(path), spath)
+    insunits = doc.header.get("$INSUNITS", 0)
+    factor, source_units, unit_warnings = resolve_units(insunits, units, spath)
+    warnings.extend(unit_warnings)
+
+    reader = _Reader(doc, spath, factor, spline_tol)
+    for e in doc.modelspace():
+        reader.entity(e, parent_layer=None, prefix="")
+    warnings.extend(reader.warnings)
+    for etype, handles in sorted(reader.shape_skips.items()):
+        warnings.append(
+            f"{spath}: {len(handles)} {etype} entit{'y' if len(handles) == 1 else 'ies'} "
+            f"(handle{'' if len(handles) == 1 else 's'} {_short_handles(handles)}) skipped: "
+            f"not wall geometry cadbridge reads "
+            f"(explode to lines/arcs/polylines in CAD)"
+        )
+
+    if not reader.prims:
+        skipped = ", ".join(f"{k} {v}" for k, v in sorted(reader.skipped.items())) or "nothing"
+        raise CadError(
+            f"{spath}: drawing has no geometry (no LINE, ARC, CIRCLE, polyline, ELLIPSE or SPLINE "
+            f"in model space; skipped: {skipped})"
+        )
+
+    layers: dict[str, Layer] = {}
+    for key, prims in reader.prims.items():
+        name = reader.layer_names[key]
+        layer = Layer(name=name)
+        for p in prims:
+            if isinstance(p, Segment):
+                layer.segments.append(p)
+            elif isinstance(p, Arc):
+                layer.arcs.append(p)
+            else:
+                layer.elliptic_arcs.append(p)
+        closed, open_chains, gaps = build_chains(prims, name, gap_tol, near_gap_tol)
+        for c in closed:
+            poly, valid = chain_polygon(c, CHORD_TOL)
+            if poly is None:  # encloses nothing: keep it as an open chain
+                layer.chains.append(c)
+                continue
+            if not valid:
+                warnings.append(
+                    f"{spath}: layer {name}: closed loop through handles "
+                    f"{_short_handles(c.handles)} crosses itself (invalid polygon)"
+                )
+            layer.loops.append(poly)
+            layer.closed_chains.append(c)
+        layer.chains.extend(open_chains)
+        layer.near_gaps.extend(gaps)
+        for g in gaps:
+            warnings.append(
+                f"{spath}: layer {name}: gap of {g.size * 1e3:.4g} mm at "
+                f"({g.location[0] * 1e3:.6g}, {g.location[1] * 1e3:.6g}) mm between handles "
+                f"{g.handles[0]} and {g.handles[1]} nearly closes (gap_tol {gap_tol * 1e3:.3g} mm)"
+            )
+        layers[name] = layer
+    return Drawing(path=spath, source_units=source_units, layers=layers,
+                   skipped=dict(sorted(reader.skipped.items())), warnings=warnings)
+
+
+def _short_handles(handles: list[str], n: int = 4) -> str:
+    if len(handles) <= n:
+        return ", ".join(handles)
+    return ", ".join(handles[:n]) + f", ... ({len(handles)} entities)"
+
+
+# --------------------------------------------------------------------------- reading the file
+
+
+def _read(p: Path, spath: str):
+    """Open the file with ezdxf; fall back to ezdxf.recover on structure errors.
+
+    Returns:
+        (doc, warnings: list[str])
+    """
+    import ezdxf
+    from ezdxf import recover
+    from ezdxf.lldxf.const import DXFError
+
+    if not p.exists():
+        raise CadError(f"{spath}: no such file")
+    if p.is_dir():
+        raise CadError(f"{spath}: is a directory, expected a DXF file")
+    try:
+        with open(p, "rb") as fh:
+            head = fh.read(4096)
+    except OSError as exc:
+        raise CadError(f"{spath}: cannot read: {exc.strerror or exc}") from None
+    if head.startswith(_DWG_MAGIC):
+        version = head[:6].decode("ascii", "replace")
+        raise CadError(
+            f"{spath}: is a DWG file ({version}); DWG is not supported, export the drawing as DXF"
+        )
+    if not head.strip():
+        raise CadError(f"{spath}: is empty, expected a DXF file")
+    if not head.startswith(_BINARY_DXF) and b"\x00" in head:
+        raise CadError(f"{spath}: is not a DXF file (binary data)")
+
+    warnings: list[str] = []
+    try:
+        doc = ezdxf.readfile(spath)
+        return doc, warnings
+    except (DXFError, ValueError, UnicodeDecodeError) as exc:
+        first = _one_line(exc)
+    except OSError as exc:  # ezdxf: "File ... is not a DXF file." (no DXF tag structure)
+        if "not a DXF file" in str(exc):
+            raise CadError(f"{spath}: is not a DXF file (no DXF group code / value structure)") \
+                from None
+        raise CadError(f"{spath}: cannot read: {_one_line(exc)}") from None
+    except Exception as exc:  # ezdxf raising anything else on a bad file
+        first = _one_line(exc)
+
+    # Recover: collect the auditor's findings and ezdxf's own log messages while it works.
+    records: list[str] = []
+
+    class _Collect(logging.Handler):
+        def emit(self, record):
+            records.append(record.getMessage())
+
+    logger = logging.getLogger("ezdxf")
+    handler = _Collect(level=logging.WARNING)
+    old_propagate = logger.propagate
+    logger.addHandler(handler)
+    logger.propagate = False
+    try:
+        doc, auditor = recover.readfile(spath)
+    except Exception as exc:
+        raise CadError(
+            f"{spath}: is not a readable DXF file ({first}; recover: {_one_line(exc)})"
+        ) from None
+    finally:
+        logger.removeHandler(handler)
+        logger.propagate = old_propagate
+    warnings.append(f"{spath}: damaged DXF ({first}); read with ezdxf.recover")
+    for msg in records:
+        warnings.append(f"{spath}: recover: {_one_line(msg)}")
+    for entry in list(auditor.errors) + list(auditor.fixes):
+        warnings.append(f"{spath}: audit: {_one_line(entry.message)}")
+    return doc, warnings
+
+
+def _one_line(x) -> str:
+    return " ".join(str(x).split())
+
+
+# --------------------------------------------------------------------------- entities
+
+
+class _Reader:
+    """Walks model space (and block content) and collects primitives per layer (casefolded key)."""
+
+    def __init__(self, doc, spath: str, factor: float, spline_tol: float):
+        self.doc = doc
+        self.spath = spath
+        self.f = factor
+        self.spline_tol_du = spline_tol / factor  # in drawing units
+        self.prims: dict[str, list] = defaultdict(list)
+        self.layer_names: dict[str, str] = {}
+        self.skipped: dict[str, int] = defaultdict(int)
+        self.shape_skips: dict[str, list[str]] = defaultdict(list)
+        self.warnings: list[str] = []
+        self._table_names = {}
+        for lay in doc.layers:
+            self._table_names.setdefault(lay.dxf.name.casefold(), lay.dxf.name)
+
+    # ---- helpers
+    def _where(self, etype: str, handle: str) -> str:
+        return f"{self.spath}: {etype} handle {handle}"
+
+    def _add(self, layer: str, prim) -> None:
+        key = layer.casefold()
+        if key not in self.layer_names:
+            self.layer_names[key] = self._table_names.get(key, layer)
+        self.prims[key].append(prim)
+
+    def _warn(self, msg: str) -> None:
+        self.warnings.append(msg)
+
+    def _skip(self, etype: str, handle: str) -> None:
+        self.skipped[etype] += 1
+        if etype in SHAPE_TYPES:
+            self.shape_skips[etype].append(handle)
+
+    def _zsign(self, e, etype: str, handle: str) -> float:
+        """+1 for extrusion +Z, -1 for -Z; CadError for any other extrusion."""
+        ex = e.dxf.get("extrusion", (0.0, 0.0, 1.0))
+        x, y, z = float(ex[0]), float(ex[1]), float(ex[2])
+        n = math.sqrt(x * x + y * y + z * z)
+        if not (n > 0.0) or abs(x) > PLANE_TOL * n or abs(y) > PLANE_TOL * n:
+            raise CadError(
+                f"{self._where(etype, handle)}: not parallel to the xy-plane "
+                f"(extrusion ({x:g}, {y:g}, {z:g})); only 2D drawings in the xy-plane are supported"
+            )
+        return 1.0 if z > 0 else -1.0
+
+    def _check_flat(self, zs, etype: str, handle: str, size: float) -> None:
+        zs = np.asarray(zs, dtype=np.float64)
+        if zs.size and float(zs.max() - zs.min()) > PLANE_TOL * max(1.0, size):
+            raise CadError(
+                f"{self._where(etype, handle)}: out of the xy-plane (z varies from "
+                f"{zs.min():g} to {zs.max():g}); only 2D drawings in the xy-plane are supported"
+            )
+
+    # ---- dispatch
+    def entity(self, e, parent_layer: str | None, prefix: str) -> None:
+        etype = e.dxftype()
+        own = e.dxf.get("handle", None)
+        if own is None:
+            src = getattr(e, "source_of_copy", None)
+            own = src.dxf.get("handle", None) if src is not None else None
+        handle = f"{prefix}/{own or '?'}" if prefix else str(own or "?")
+        layer = e.dxf.get("layer", "0") or "0"
+        if parent_layer is not None and layer.casefold() == "0":
+            layer = parent_layer
+        try:
+            if etype == "LINE":
+                self._line(e, layer, handle)
+            elif etype == "ARC":
+                self._arc(e, layer, handle)
+            elif etype == "CIRCLE":
+                self._circle(e, layer, handle)
+            elif etype == "LWPOLYLINE":
+                self._lwpolyline(e, layer, handle)
+            elif etype == "POLYLINE":
+                self._polyline(e, layer, handle)
+            elif etype == "ELLIPSE":
+                self._ellipse(e, layer, handle)
+            elif etype == "SPLINE":
+                self._spline(e, layer, handle)
+            elif etype == "INSERT":
+                self._insert(e, layer, handle)
+            else:
+                self._skip(etype, handle)
+        except CadError:
+            raise
+        except Exception as exc:  # malformed entity data that ezdxf did not catch
+            raise CadError(f"{self._where(etype, handle)}: cannot be read ({_one_line(exc)})") \
+                from None
+
+    # ---- LINE
+    def _line(self, e, layer, handle):
+        p0, p1 = e.dxf.start, e.dxf.end
+        size = max(abs(p0.x), abs(p0.y), abs(p1.x), abs(p1.y))
+        self._check_flat([p0.z, p1.z], "LINE", handle, size)
+        a = np.array([p0.x, p0.y]) * self.f
+        b = np.array([p1.x, p1.y]) * self.f
+        if math.hypot(*(b - a)) <= DEGENERATE_TOL:
+            self._warn(f"{self._where('LINE', handle)}: zero-length line skipped")
+            return
+        self._add(layer, Segment(a, b, Source(layer, handle, "LINE")))
+
+    # ---- ARC / CIRCLE
+    def _arc(self, e, layer, handle):
+        s = self._zsign(e, "ARC", handle)
+        c = e.dxf.center
+        r = float(e.dxf.radius) * self.f
+        if not (abs(r) > DEGENERATE_TOL):
+            self._warn(f"{self._where('ARC', handle)}: zero-radius arc skipped")
+            return
+        a0 = math.radians(float(e.dxf.start_angle))
+        a1 = math.radians(float(e.dxf.end_angle))
+        if s < 0:  # OCS x = world -x: mirror, CCW order reverses
+            a0, a1 = math.pi - a1, math.pi - a0
+        center = np.array([s * c.x, c.y]) * self.f
+        arc = make_arc(center, abs(r), a0, a1, Source(layer, handle, "ARC"))
+        if arc is None:
+            self._warn(f"{self._where('ARC', handle)}: arc with zero span "
+                       f"(start angle = end angle) skipped")
+            return
+        self._add(layer, arc)
+
+    def _circle(self, e, layer, handle):
+        s = self._zsign(e, "CIRCLE", handle)
+        c = e.dxf.center
+        r = float(e.dxf.radius) * self.f
+        if not (abs(r) > DEGENERATE_TOL):
+            self._warn(f"{self._where('CIRCLE', handle)}: zero-radius circle skipped")
+            return
+        center = np.array([s * c.x, c.y]) * self.f
+        self._add(layer, Arc(center, abs(r), 0.0, TWO_PI, Source(layer, handle, "CIRCLE")))
+
+    # ---- polylines
+    def _lwpolyline(self, e, layer, handle):
+        s = self._zsign(e, "LWPOLYLINE", handle)
+        pts = [(s * x, y, s * b) for x, y, b in e.get_points("xyb")]
+        self._bulged(pts, bool(e.closed), layer, handle, "LWPOLYLINE")
+
+    def _polyline(self, e, layer, handle):
+        if e.is_2d_polyline:
+            s = self._zsign(e, "POLYLINE", handle)
+            pts = []
+            for v in e.vertices:
+                if v.dxf.get("flags", 0) & 16:  # spline frame control point: not on the curve
+                    continue
+                loc = v.dxf.location
+                pts.append((s * loc.x, loc.y, s * float(v.dxf.get("bulge", 0.0))))
+            self._bulged(pts, bool(e.is_closed), layer, handle, "POLYLINE")
+        elif e.is_3d_polyline:
+            locs = [v.dxf.location for v in e.vertices if not (v.dxf.get("flags", 0) & 16)]
+            size = max([max(abs(p.x), abs(p.y)) for p in locs] or [0.0])
+            self._check_flat([p.z for p in locs], "POLYLINE", handle, size)
+            pts = [(p.x, p.y, 0.0) for p in locs]
+            self._bulged(pts, bool(e.is_closed), layer, handle, "POLYLINE")
+        else:  # polygon / polyface mesh: surfaces, not walls
+            self._skip("POLYLINE", handle)
+
+    def _bulged(self, pts, closed: bool, layer, handle, etype: str):
+        """Pieces of a polyline given world vertices [(x, y, bulge)] in drawing units."""
+        n = len(pts)
+        src = Source(layer, handle, etype)
+        npieces = n if closed else n - 1
+        dropped = 0
+        added = 0
+        for i in range(max(0, npieces)):
+            x0, y0, b = pts[i]
+            x1, y1, _ = pts[(i + 1) % n]
+            p0 = np.array([x0, y0]) * self.f
+            p1 = np.array([x1, y1]) * self.f
+            d = p1 - p0
+            chord = math.hypot(*d)
+            if chord <= DEGENERATE_TOL:
+                dropped += 1
+                continue
+            if abs(b) < 1e-12:
+                self._add(layer, Segment(p0, p1, src))
+                added += 1
+                continue
+            prim = _bulge_arc(p0, p1, b, src)
+            self._add(layer, prim if prim is not None else Segment(p0, p1, src))
+            added += 1
+        if dropped:
+            self._warn(f"{self._where(etype, handle)}: {dropped} zero-length piece(s) "
+                       f"(duplicate points) dropped")
+        if added == 0:
+            self._warn(f"{self._where(etype, handle)}: polyline without length skipped")
+
+    # ---- ELLIPSE
+    def _ellipse(self, e, layer, handle):
+        self._zsign(e, "ELLIPSE", handle)
+        c = e.dxf.center
+        m = e.dxf.major_axis
+        ratio = float(e.dxf.ratio)
+        size = max(abs(c.x), abs(c.y), abs(m.x), abs(m.y))
+        if abs(m.z) > PLANE_TOL * max(1.0, size):
+            raise CadError(f"{self._where('ELLIPSE', handle)}: major axis out of the xy-plane")
+        major = np.array([m.x, m.y]) * self.f
+        a = math.hypot(*major)
+        if a <= DEGENERATE_TOL or abs(ratio) * a <= DEGENERATE_TOL:
+            self._warn(f"{self._where('ELLIPSE', handle)}: degenerate ellipse (zero axis) skipped")
+            return
+        ex = e.dxf.get("extrusion", (0.0, 0.0, 1.0))
+        t0 = float(e.dxf.get("start_param", 0.0))
+        t1 = float(e.dxf.get("end_param", TWO_PI))
+        full = abs(abs(t1 - t0) - TWO_PI) < 1e-9  # DXF writers round 2π differently
+        # DXF minor axis = extrusion × major · ratio. With -Z it is rot(-90°)(major): the curve
+        # runs clockwise in world; t' = -t turns it into the CCW form of the contract.
+        if float(ex[2]) < 0:
+            t0, t1 = -t1, -t0
+        center = np.array([c.x, c.y]) * self.f
+        arc = make_elliptic_arc(center, major, abs(ratio), t0, t1,
+                                Source(layer, handle, "ELLIPSE"), full=full)
+        if arc is None:
+            self._warn(f"{self._where('ELLIPSE', handle)}: elliptic arc with zero span skipped")
+            return
+        self._add(layer, arc)
+
+    # ---- SPLINE
+    def _spline(self, e, layer, handle):
+        ctrl = np.asarray([tuple(p) for p in e.control_points] or [(0, 0, 0)], dtype=np.float64)
+        fit = np.asarray([tuple(p) for p in e.fit_points] or [(0, 0, 0)], dtype=np.float64)
+        allp = np.vstack([ctrl, fit])
+        size = float(np.abs(allp[:, :2]).max())
+        zs = ctrl[:, 2] if len(e.control_points) else fit[:, 2]
+        self._check_flat(zs, "SPLINE", handle, size)
+        pts = np.array([(p.x, p.y) for p in e.flattening(self.spline_tol_du)], dtype=np.float64)
+        pts = pts * self.f
+        if bool(e.closed) and len(pts) > 1:
+            gap = float(np.hypot(*(pts[-1] - pts[0])))
+            if gap > DEGENERATE_TOL:
+                # ezdxf issue #851: a spline flagged closed whose data is an open curve (as some
+                # CAD programs write it) flattens open; close it with a straight segment.
+                pts = np.vstack([pts, pts[:1]])
+                self._warn(f"{self._where('SPLINE', handle)}: closed spline whose curve ends "
+                           f"{gap * 1e3:.4g} mm apart; closed with a straight segment")
+            else:
+                pts[-1] = pts[0]
+        src = Source(layer, handle, "SPLINE")
+        added = 0
+        for p0, p1 in zip(pts[:-1], pts[1:]):
+            if math.hypot(*(p1 - p0)) <= DEGENERATE_TOL:
+                continue
+            self._add(layer, Segment(p0, p1, src))
+            added += 1
+        if added == 0:
+            self._warn(f"{self._where('SPLINE', handle)}: spline without length skipped")
+
+    # ---- INSERT / MINSERT
+    def _insert(self, e, layer, handle):
+        if self.doc.blocks.get(e.dxf.name) is None:
+            self._warn(f"{self._where('INSERT', handle)}: block {e.dxf.name!r} is not defined; "
+                       f"INSERT skipped")
+            self.skipped["INSERT"] += 1
+            return
+        inserts = list(e.multi_insert()) if e.mcount > 1 else [e]
+        for ins in inserts:
+            for child in ins.virtual_entities():
+                self.entity(child, parent_layer=layer, prefix=handle)
+        for att in e.attribs:  # attached attributes are text
+            self.skipped[att.dxftype()] += 1
+
+
+def _bulge_arc(p0: np.ndarray, p1: np.ndarray, bulge: float, src: Source) -> Arc:
+    """The exact arc of a polyline piece from p0 to p1 [m] with `bulge` = tan(θ/4) (θ the signed
+    included angle, > 0 counter-clockwise).
+
+    Centre = midpoint + (1 - b²)/(4b) · rot90(p1 - p0), radius = |p1 - p0|·(1 + b²)/(4|b|).
+    A CCW piece (b > 0) runs start→end as the Arc does; a CW piece is the CCW Arc from p1 to p0.
+    """
+    d = p1 - p0
+    chord = math.hypot(*d)
+    b = float(bulge)
+    center = 0.5 * (p0 + p1) + (1.0 - b * b) / (4.0 * b) * np.array([-d[1], d[0]])
+    r = chord * (1.0 + b * b) / (4.0 * abs(b))
+    span = 4.0 * math.atan(abs(b))
+    first = p0 if b > 0 else p1
+    a0 = math.atan2(first[1] - center[1], first[0] - center[0])
+    return make_arc(center, r, a0, a0 + span, src, full=False)

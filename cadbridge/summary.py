@@ -1,0 +1,73 @@
+"""Per-layer summary of a loaded drawing: the JSON of `seedsim inspect --json` and its table.
+
+`summarize(drawing)` returns exactly
+
+    {"units": "m", "source_units": "mm",
+     "layers": {"<layer as written>": {"segments": int, "arcs": int, "elliptic_arcs": int,
+                                       "length": float, "bbox": [xmin, ymin, xmax, ymax],
+                                       "closed_loops": int}, ...},
+     "skipped": {"TEXT": int, ...}}
+
+Lengths [m] and boxes [m] are of the true curves in world coordinates (an arc's box includes its
+axis extremes inside the span); full circles count as arcs. `format_table(summary)` renders it for
+a terminal.
+"""
+
+from __future__ import annotations
+
+__all__ = ["summarize", "format_table"]
+
+
+def summarize(drawing) -> dict:
+    """JSON-serialisable summary of a `Drawing` (see module docstring); layers in file order."""
+    layers = {}
+    for name, layer in drawing.layers.items():
+        bbox = layer.bbox()
+        layers[name] = {
+            "segments": len(layer.segments),
+            "arcs": len(layer.arcs),
+            "elliptic_arcs": len(layer.elliptic_arcs),
+            "length": float(layer.length),
+            "bbox": [float(v) for v in bbox] if bbox is not None else None,
+            "closed_loops": len(layer.loops),
+        }
+    return {
+        "units": "m",
+        "source_units": drawing.source_units,
+        "layers": layers,
+        "skipped": {str(k): int(v) for k, v in drawing.skipped.items()},
+    }
+
+
+def format_table(summary: dict) -> str:
+    """A readable per-layer table of a `summarize` result: counts, length [mm] and box [mm]."""
+    head = ("layer", "segments", "arcs", "ellipses", "loops", "length [mm]",
+            "xmin [mm]", "ymin [mm]", "xmax [mm]", "ymax [mm]")
+    rows = []
+    for name, d in summary["layers"].items():
+        box = d["bbox"] or [float("nan")] * 4
+        rows.append((
+            name, str(d["segments"]), str(d["arcs"]), str(d["elliptic_arcs"]),
+            str(d["closed_loops"]), f"{d['length'] * 1e3:.3f}",
+            *(f"{v * 1e3:.3f}" for v in box),
+        ))
+    widths = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h)
+              for i, h in enumerate(head)]
+
+    def fmt(r):
+        return "  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in
+                         enumerate(zip(r, widths)))
+
+    lines = [
+        f"units: drawing in {summary['source_units']}, values below in mm "
+        f"(JSON in {summary['units']})",
+        fmt(head),
+        "  ".join("-" * w for w in widths),
+    ]
+    lines.extend(fmt(r) for r in rows)
+    skipped = summary.get("skipped") or {}
+    if skipped:
+        lines.append("skipped: " + ", ".join(f"{k} {v}" for k, v in skipped.items()))
+    else:
+        lines.append("skipped: none")
+    return "\n".join(lines)
