@@ -1,0 +1,1009 @@
+"""Particle–wall narrow phase: line segments, circular arcs and elliptic arcs, both faces.
+
+The founding paper's geometry (Fu et al. 2008, §3), generalised to every wall kind of
+`solver.model` (``WALL_SEGMENT``, ``WALL_ARC``, ``WALL_ELLIPSE_ARC``; `wall_params` rows as documented
+there). Everything is computed in the particle's local frame (centre at the origin, A axis along x),
+so the particle is ``F(x, y) = |x/A|^n1 + |y/B|^n2 - 1`` (negative inside) and the wall curve is
+moved instead; results are rotated back to the wall's frame.
+
+Terms:
+
+- *full curve*: the infinite line through a segment, or the whole circle / ellipse of an arc.
+- *crossings* ``A``, ``B``: the two points where the particle boundary cuts the full curve around the
+  overlap region; *chord* ``AB``; ``E`` its midpoint; the *bisector* the line through ``E`` ⟂ ``AB``.
+- *face normal* ``n_f``: unit ⟂ ``AB``, pointing from the particle toward the wall (the force on the
+  particle is along ``-n``). Walls are two-sided: the side is the one the particle centre is on
+  (for arcs: inside / outside the circle or ellipse).
+- ``D``: the full curve's point on the bisector nearest ``E`` (``D = E`` for a line); ``C``: the
+  particle boundary on the bisector beyond the wall. Face overlap ``delta = |CD|`` (paper, 图 5/6).
+- *span*: the part of the full curve that is the wall (segment ``s in [0, L]``; arc ``a0 -> a1`` CCW;
+  elliptic arc ``t0 -> t1`` CCW, ``t`` the eccentric anomaly).
+
+Cases (paper §3.2.1 / §3.2.2, figures 5 and 6), decided on the full-curve chord:
+
+1. No crossing (the full curve misses the particle) or the span does not reach into the open chord
+   ``(A, B)`` (figure (a); an end exactly on a crossing, figure (b)) → apart, code 0.
+2. The span contains ``D`` (both crossings on the wall, figure (d), or one end between the crossings
+   at or past the midpoint, figure (c)) → *face contact*: point ``E``, normal ``n_f``, overlap ``|CD|``.
+3. Otherwise a wall end ``V`` lies between the crossings short of ``D`` (figure (e)) → *vertex contact*
+   at the end nearest ``D`` (also covers a wall piece lying wholly inside the particle, both ends
+   inside, which the paper does not discuss). The paper casts the ray from the particle centre
+   through ``V`` and takes ``|CV|`` to its boundary point ``C``. We cast it from ``O``, the particle
+   centre's projection onto the bisector: for a disc ``O`` *is* the centre (the bisector of a chord
+   passes through it), so this is the paper's rule exactly; for other shapes it makes the contact
+   continuous: when ``V`` reaches ``D`` the ray ``O -> V`` runs along the bisector, so normal, overlap
+   and point equal the face contact's. Vertex contact: normal ``(V - O)/|V - O|``, overlap = length of
+   the ray from ``V`` to the particle boundary, point ``V + lam·(C - V)`` with ``lam = |ED|/|CD|``
+   signed as ``E`` lies on ``DC`` (``lam = 0`` for a straight wall: the point is the wall end, as in
+   the paper; for arcs this moves it by at most the overlap so the point too is continuous at ``D``).
+   As the seed slides off, the vertex overlap falls continuously to 0 when ``V`` reaches a crossing.
+
+Note on the straight face: ``|CD|`` equals the depth of the support point only when the particle is
+symmetric about the bisector (discs; axis-aligned seeds). For a tilted seed the chord midpoint is not
+below the deepest point and ``|CD|`` is smaller (ellipse 3:1.5 mm at 0.5 rad, support depth 0.1 B:
+``|CD|`` = 0.985 of it; 1:4 ellipse: 0.947; n = 10 seed: 0.933). We return the paper's ``|CD|``; the
+support point is used only for the exact apart test and the seed point.
+
+Consequences to know: a polyline joint is shared by two walls, so a seed straddling it gets a face
+contact from one and a vertex contact from the other (their sum is continuous but up to twice one
+face's overlap at the instant ``D`` passes the joint). One contact per (particle, wall): if the full
+curve cuts the particle in four points (a long or flat seed across a tight curve, e.g. a 4 x 1 mm
+n = 10 seed in a cell of radius < ~8 mm), the region around the seed point found first is used.
+Degenerate input: a circle or ellipse lying wholly inside the particle (no crossing at all) gives
+code 2 with normal from the particle centre to the conic centre, point the conic centre and overlap
+= the ray from the conic centre to the particle boundary plus the conic's larger semi-axis.
+
+Algorithms. Segment: support point along ``n_f`` (closed form via `solver.shapes`) gives an exact
+apart test and a point inside the particle on the line; the crossings are the two roots of the convex
+``F`` along the line from that point (closed-form quadratic for n1 = n2 = 2, else safeguarded Newton
+bracketed by the bounding circle). Arcs: map the conic to the unit circle (``q = K^-1 (p - c)``,
+``K = [M | m]``): the particle's support function in mapped space, maximised (centre inside the conic:
+farthest point) or minimised (outside: nearest point) over the direction, is an exact apart test; a
+cheap bounding-circle reject and a probe at the conic point facing the particle come first, then a
+scan of the particle's cone (WALL_SCAN_CONE directions) and Brent around the two best local optima
+(a flat seed along a tight curve has one optimum per end). The segment from the mapped centre to a
+far-side support point crosses the unit circle inside the particle: the seed. The crossings are
+bracketed by marching along the curve parameter from the seed (doubling steps) and polished by
+safeguarded Newton. ``C`` by the convex 1-D root along the bisector; ``D`` in closed form (quadratic).
+Disc fast paths: analytic for segments and circular arcs; a disc against an elliptic arc uses the
+general path, whose ``n = 2`` branches avoid ``pow`` (circle–ellipse crossings are the roots of a
+quartic, no cheap closed form). Warm start: the previous chord's midpoint is the first seed probe and
+the previous crossings are the first marching trials / Newton starts.
+
+Kernels (``@njit(cache=CACHE, fastmath=FASTMATH)``, no allocation, every loop bounded by ``max_iter``
+or a module constant):
+
+- ``_wall_contact(x, y, th, A, B, n1, n2, kind, params, tol, max_iter, warm)
+  -> (code, overlap, nx, ny, px, py)`` (ARCHITECTURE.md §3; pose in the wall's own frame).
+  ``warm (4,)``: ``[uA, uB, flag, uD]``, the last contact's crossing parameters and the parameter of
+  ``D`` (segment: metres from the first end; arcs: radians), ``flag == 0`` cold; set to 0 when apart.
+  Codes: 0 apart, 1 contact, 2 contact after the degenerate fallback above, -1 failed (a root solve
+  did not converge in ``max_iter``, or a concentric circle inside a disc).
+- ``_wall_bbox(kind, params) -> (xmin, ymin, xmax, ymax)`` exact box of the wall curve (its span).
+
+Public: :func:`wall_contact_batch`, :func:`wall_bbox`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from solver._jit import CACHE, FASTMATH
+from solver.model import WALL_ARC, WALL_ELLIPSE_ARC, WALL_SEGMENT
+from solver.shapes import _grad_local, _support_local, check_shapes
+
+__all__ = ["wall_contact_batch", "wall_bbox", "WALL_MARCH_MAX", "WALL_SCAN", "WALL_SCAN_CONE"]
+
+#: Bound on the marching steps that bracket a crossing along an arc (step doubles each time).
+WALL_MARCH_MAX = 64
+#: Directions scanned over the whole circle (a conic centre covered by the particle) before Brent.
+WALL_SCAN = 24
+#: Directions scanned over the particle's cone as seen from the conic centre before Brent.
+WALL_SCAN_CONE = 16
+#: First marching step along an arc, as a fraction of the particle's smaller semi-axis (arc length).
+_MARCH_FRAC = 0.05
+#: Relative margin on the bounding radius so bracket ends are strictly outside the particle.
+_RB_MARGIN = 1.0 + 1e-6
+_TWO_PI = 2.0 * math.pi
+
+_MODE_LINE = 0
+_MODE_CONIC = 1
+
+
+# ----------------------------------------------------------------------------------------------- helpers
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _rbound(A, B, n1, n2):
+    """Cheap safe bounding radius [m]: max(A, B) for n <= 2 (inside the ellipse), else the box corner."""
+    if n1 <= 2.0 and n2 <= 2.0:
+        return max(A, B) * _RB_MARGIN
+    return math.sqrt(A * A + B * B) * _RB_MARGIN
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _curve_g(mode, t, g0, g1, g2, g3, g4, g5, A, B, n1, n2):
+    """F and dF/dt along a curve in the particle frame.
+
+    mode 0 (line): p = (g0, g1) + t (g2, g3). mode 1 (conic): p = (g0, g1) + (g2, g3) cos t + (g4, g5) sin t.
+    """
+    if mode == _MODE_LINE:
+        px = g0 + t * g2
+        py = g1 + t * g3
+        tx = g2
+        ty = g3
+    else:
+        ct = math.cos(t)
+        st = math.sin(t)
+        px = g0 + g2 * ct + g4 * st
+        py = g1 + g3 * ct + g5 * st
+        tx = -g2 * st + g4 * ct
+        ty = -g3 * st + g5 * ct
+    f, fx, fy = _grad_local(px, py, A, B, n1, n2)
+    df = fx * tx + fy * ty
+    return f, df
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _root(mode, g0, g1, g2, g3, g4, g5, A, B, n1, n2, t_in, t_out, x0, xtol, max_iter):
+    """Safeguarded Newton (Newton inside the bracket, else bisection) for g(t) = 0.
+
+    ``g(t_in) < 0 <= g(t_out)`` (either order); ``x0`` the first iterate (clipped into the bracket).
+    Returns ``(t, ok)``; ``ok`` False if ``max_iter`` steps did not shrink the step below ``xtol``.
+    """
+    lo = t_in
+    hi = t_out
+    a = min(lo, hi)
+    b = max(lo, hi)
+    x = min(max(x0, a), b)
+    f, df = _curve_g(mode, x, g0, g1, g2, g3, g4, g5, A, B, n1, n2)
+    dxold = abs(hi - lo)
+    dx = dxold
+    for _ in range(max_iter):
+        if f < 0.0:
+            lo = x
+        else:
+            hi = x
+        if abs(hi - lo) <= xtol:
+            return 0.5 * (lo + hi), True
+        a = min(lo, hi)
+        b = max(lo, hi)
+        use_bis = True
+        if df != 0.0:
+            xn = x - f / df
+            if a < xn < b and abs(2.0 * f) <= abs(dxold * df):
+                use_bis = False
+        dxold = dx
+        if use_bis:
+            xn = 0.5 * (lo + hi)
+        dx = xn - x
+        x = xn
+        if abs(dx) <= xtol:
+            return x, True
+        f, df = _curve_g(mode, x, g0, g1, g2, g3, g4, g5, A, B, n1, n2)
+        if f == 0.0:
+            return x, True
+    return x, False
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _ray_exit(ox, oy, dx, dy, A, B, n1, n2, rb, x0, xtol, max_iter):
+    """Length s >= 0 [m] from an inside point O along unit (dx, dy) to the particle boundary.
+
+    ``g(s) = F(O + s d)`` is convex, ``g(0) < 0``; closed form for n1 = n2 = 2, else bracketed between
+    the exits from an inscribed and a circumscribed simple shape (or the bounding circle ``rb``).
+    ``x0 < 0`` starts Newton from the far end (monotone for a convex g).
+    Returns ``(s, ok)``; O on or outside the boundary gives ``(0, True)``.
+    """
+    f0 = _grad_local(ox, oy, A, B, n1, n2)[0]
+    if f0 >= 0.0:
+        return 0.0, True
+    if n1 == 2.0 and n2 == 2.0:
+        # ellipse: F along the ray is a quadratic with F(0) < 0, one positive root
+        ia2 = 1.0 / (A * A)
+        ib2 = 1.0 / (B * B)
+        qa = dx * dx * ia2 + dy * dy * ib2
+        qb = ox * dx * ia2 + oy * dy * ib2
+        return (-qb + math.sqrt(qb * qb - qa * f0)) / qa, True
+    # bracket between the exits from an inscribed and a circumscribed shape: for n >= 2 the ellipse
+    # |x/A|^2 + |y/B|^2 <= 1 and the box |x| <= A, |y| <= B; for n <= 2 the rhombus
+    # |x/A| + |y/B| <= 1 and the ellipse; otherwise 0 and the bounding circle
+    ia2 = 1.0 / (A * A)
+    ib2 = 1.0 / (B * B)
+    qa = dx * dx * ia2 + dy * dy * ib2
+    qb = ox * dx * ia2 + oy * dy * ib2
+    qc = ox * ox * ia2 + oy * oy * ib2 - 1.0
+    s_ell = (-qb + math.sqrt(max(qb * qb - qa * qc, 0.0))) / qa
+    lo = 0.0
+    hi = -1.0
+    if n1 >= 2.0 and n2 >= 2.0:
+        if qc < 0.0:
+            lo = s_ell
+        hi = 1e300
+        if dx != 0.0:
+            hi = min(hi, ((A if dx > 0.0 else -A) - ox) / dx)
+        if dy != 0.0:
+            hi = min(hi, ((B if dy > 0.0 else -B) - oy) / dy)
+        hi *= _RB_MARGIN
+    elif n1 <= 2.0 and n2 <= 2.0:
+        hi = s_ell * _RB_MARGIN
+        if abs(ox) / A + abs(oy) / B < 1.0:
+            lo = 1e300
+            for sx in (-1.0, 1.0):
+                for sy in (-1.0, 1.0):
+                    den = sx * dx / A + sy * dy / B
+                    if den > 0.0:
+                        lo = min(lo, (1.0 - sx * ox / A - sy * oy / B) / den)
+            if lo >= hi:
+                lo = 0.0
+    if hi <= lo:
+        lo = 0.0
+        bb = ox * dx + oy * dy
+        cc = ox * ox + oy * oy - rb * rb
+        hi = -bb + math.sqrt(max(bb * bb - cc, 0.0))
+    if hi <= 0.0:
+        return 0.0, False
+    if x0 < 0.0:
+        x0 = hi
+    return _root(_MODE_LINE, ox, oy, dx, dy, 0.0, 0.0, A, B, n1, n2, lo, hi, x0, xtol, max_iter)
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _wrap(a):
+    """Angle difference wrapped to (-pi, pi]."""
+    a = a - _TWO_PI * math.floor(a / _TWO_PI)
+    if a > math.pi:
+        a -= _TWO_PI
+    elif a <= -math.pi:
+        a += _TWO_PI
+    return a
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _mod2pi(a):
+    """Angle in [0, 2 pi)."""
+    a = a - _TWO_PI * math.floor(a / _TWO_PI)
+    if a >= _TWO_PI:
+        a -= _TWO_PI
+    return a
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _pick_case(uA, uB, uD, lo, hi, periodic):
+    """Decide the paper's case from the full-curve chord (uA < uD < uB) and the span.
+
+    Line (``periodic`` False): span ``[lo, hi]``. Conic: span from ``lo`` CCW by ``hi - lo`` (<= 2 pi).
+    Returns ``(case, u_end)``: case 0 apart, 1 face, 2 vertex at parameter ``u_end``.
+    """
+    if not periodic:
+        if uB <= lo or uA >= hi:
+            return 0, 0.0
+        if lo <= uD <= hi:
+            return 1, 0.0
+        if uD < lo:
+            return 2, lo
+        return 2, hi
+    span = hi - lo
+    if span >= _TWO_PI * (1.0 - 1e-12):
+        return 1, 0.0
+    if _mod2pi(uD - lo) <= span:
+        return 1, 0.0
+    width = uB - uA
+    best = 0
+    u_end = 0.0
+    dbest = 1e300
+    r0 = _mod2pi(lo - uA)
+    if 0.0 < r0 < width:
+        best = 2
+        u_end = uA + r0
+        dbest = abs(u_end - uD)
+    r1 = _mod2pi(hi - uA)
+    if 0.0 < r1 < width:
+        u1 = uA + r1
+        if abs(u1 - uD) < dbest:
+            best = 2
+            u_end = u1
+    return best, u_end
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _vertex(vx, vy, ex, ey, nfx, nfy, tD, tC, A, B, n1, n2, rb, xtol, max_iter):
+    """Vertex contact at a wall end V inside the particle (module docstring, case 3).
+
+    Returns ``(code, overlap, nx, ny, px, py)`` in the particle frame.
+    """
+    tO = -(ex * nfx + ey * nfy)  # particle centre (origin) projected on the bisector E + t n_f
+    ox = ex + tO * nfx
+    oy = ey + tO * nfy
+    mx = vx - ox
+    my = vy - oy
+    lm = math.sqrt(mx * mx + my * my)
+    if lm <= xtol:
+        mx = nfx
+        my = nfy
+    else:
+        mx /= lm
+        my /= lm
+    s, ok = _ray_exit(vx, vy, mx, my, A, B, n1, n2, rb, -1.0, xtol, max_iter)
+    if not ok:
+        return -1, 0.0, 0.0, 0.0, 0.0, 0.0
+    if s <= 0.0:
+        return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+    dcd = tC - tD
+    lam = -tD / dcd if dcd > 0.0 else 0.0
+    return 1, s, mx, my, vx + lam * s * mx, vy + lam * s * my
+
+
+# ----------------------------------------------------------------------------------------------- segment
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _seg_local(A, B, n1, n2, p0x, p0y, p1x, p1y, disc, tol, max_iter, warm):
+    """Segment contact in the particle frame (particle at the origin, unrotated)."""
+    ddx = p1x - p0x
+    ddy = p1y - p0y
+    L = math.sqrt(ddx * ddx + ddy * ddy)
+    if L <= 0.0:
+        return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+    tx = ddx / L
+    ty = ddy / L
+    # signed distance of the centre from the line along nu = rot90(t); n_f points from the centre to it
+    sig = -(p0x * -ty + p0y * tx)
+    if sig >= 0.0:
+        nfx, nfy = ty, -tx
+    else:
+        nfx, nfy = -ty, tx
+    dist = abs(sig)
+    size = max(A, B)
+    xtol = tol * size
+    sF = -(p0x * tx + p0y * ty)  # parameter of the foot of the perpendicular from the centre
+    if disc:
+        if dist >= A:
+            warm[2] = 0.0
+            return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+        w = math.sqrt((A - dist) * (A + dist))
+        sA = sF - w
+        sB = sF + w
+        sE = sF
+        tC = A - dist
+    else:
+        sx, sy, h = _support_local(A, B, n1, n2, nfx, nfy)
+        if h - dist <= 0.0:
+            warm[2] = 0.0
+            return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+        rb = _rbound(A, B, n1, n2)
+        # a point inside the particle on the line: where the centre -> support segment crosses it
+        fr = dist / h
+        qx = sx * fr
+        qy = sy * fr
+        sQ = (qx - p0x) * tx + (qy - p0y) * ty
+        xa = -1.0
+        xb = -1.0
+        if warm[2] != 0.0:
+            xa = sQ - warm[0]
+            xb = warm[1] - sQ
+        la, oka = _ray_exit(qx, qy, -tx, -ty, A, B, n1, n2, rb, xa, xtol, max_iter)
+        lb, okb = _ray_exit(qx, qy, tx, ty, A, B, n1, n2, rb, xb, xtol, max_iter)
+        if not (oka and okb):
+            warm[2] = 0.0
+            return -1, 0.0, 0.0, 0.0, 0.0, 0.0
+        sA = sQ - la
+        sB = sQ + lb
+        if sB - sA <= 0.0:
+            warm[2] = 0.0
+            return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+        sE = 0.5 * (sA + sB)
+        ex = p0x + sE * tx
+        ey = p0y + sE * ty
+        # the support depth bounds the thickness along n_f: start Newton there (outside or on)
+        tC, okc = _ray_exit(ex, ey, nfx, nfy, A, B, n1, n2, rb, h - dist, xtol, max_iter)
+        if not okc:
+            warm[2] = 0.0
+            return -1, 0.0, 0.0, 0.0, 0.0, 0.0
+    case, u_end = _pick_case(sA, sB, sE, 0.0, L, False)
+    if case == 0:
+        warm[2] = 0.0
+        return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+    warm[0] = sA
+    warm[1] = sB
+    warm[2] = 1.0
+    warm[3] = sE
+    ex = p0x + sE * tx
+    ey = p0y + sE * ty
+    if case == 1:
+        if tC <= 0.0:
+            return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+        return 1, tC, nfx, nfy, ex, ey
+    vx = p0x + u_end * tx
+    vy = p0y + u_end * ty
+    if disc:
+        rv = math.sqrt(vx * vx + vy * vy)
+        if rv >= A:
+            return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+        if rv <= 0.0:
+            return 1, A, nfx, nfy, vx, vy
+        return 1, A - rv, vx / rv, vy / rv, vx, vy
+    return _vertex(vx, vy, ex, ey, nfx, nfy, 0.0, tC, A, B, n1, n2, _rbound(A, B, n1, n2), xtol, max_iter)
+
+
+# ----------------------------------------------------------------------------------------------- arcs
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _conic_f(psi, A, B, n1, n2, cx, cy, k00, k01, k10, k11):
+    """Mapped support value h'(d) and mapped support point of the particle for the direction psi."""
+    d0 = math.cos(psi)
+    d1 = math.sin(psi)
+    v0 = k00 * d0 + k10 * d1  # K^-T d, a (non-unit) direction in the particle frame
+    v1 = k01 * d0 + k11 * d1
+    nv = math.sqrt(v0 * v0 + v1 * v1)
+    px, py, _ = _support_local(A, B, n1, n2, v0 / nv, v1 / nv)
+    qx = k00 * (px - cx) + k01 * (py - cy)
+    qy = k10 * (px - cx) + k11 * (py - cy)
+    return d0 * qx + d1 * qy, qx, qy
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _wrong_side(qx, qy, inside):
+    r2 = qx * qx + qy * qy
+    return r2 > 1.0 if inside else r2 < 1.0
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _conic_seed(A, B, n1, n2, cx, cy, k00, k01, k10, k11, rho, rbm, inside, psi0, max_iter):
+    """Find a mapped support point on the far side of the unit circle (inside: |q| > 1; outside: < 1).
+
+    The optimal direction (farthest point inside, nearest point outside) lies in the cone under which
+    the particle's mapped bounding circle (radius ``rbm``, centre at distance ``rho``) is seen from the
+    conic centre, around ``psi0``; scan that cone (the whole circle when the centre is covered), then
+    Brent on sgn·h'(psi) around the two best local optima of the scan (a flat or long seed lying
+    along a tight curve has one optimum per end). Stops at the first far-side point.
+    Returns ``(found, qx, qy)``; not found means apart.
+    """
+    sgn = -1.0 if inside else 1.0  # minimise sgn * h'
+    f, qx, qy = _conic_f(psi0, A, B, n1, n2, cx, cy, k00, k01, k10, k11)
+    if _wrong_side(qx, qy, inside):
+        return True, qx, qy  # the natural direction (toward / away from the conic centre) already works
+    periodic = rbm >= rho
+    if periodic:
+        nscan = WALL_SCAN
+        step = _TWO_PI / nscan
+        start = psi0
+    else:
+        nscan = WALL_SCAN_CONE
+        half = min(1.05 * math.asin(rbm / rho), math.pi)
+        step = 2.0 * half / (nscan - 1)
+        start = psi0 - half
+    f_prev2 = 1e300
+    f_prev = 1e300
+    f_first = 1e300
+    f_second = 1e300
+    b1f = 1e300
+    b1 = psi0
+    b2f = 1e300
+    b2 = psi0
+    kend = nscan + 2 if periodic else nscan + 1
+    for k in range(kend):
+        psi = start + step * k
+        if k < nscan:
+            f, qx, qy = _conic_f(psi, A, B, n1, n2, cx, cy, k00, k01, k10, k11)
+            if _wrong_side(qx, qy, inside):
+                return True, qx, qy
+            f *= sgn
+        elif not periodic:
+            f = 1e300
+        elif k == nscan:
+            f = f_first
+        else:
+            f = f_second
+        if k == 0:
+            f_first = f
+        elif k == 1:
+            f_second = f
+        if k >= 1 and (k >= 2 or not periodic) and f_prev <= f_prev2 and f_prev <= f and f_prev < 1e299:
+            pk = psi - step
+            if f_prev < b1f:
+                b2f = b1f
+                b2 = b1
+                b1f = f_prev
+                b1 = pk
+            elif f_prev < b2f:
+                b2f = f_prev
+                b2 = pk
+        f_prev2 = f_prev
+        f_prev = f
+    for j in range(2):
+        if j == 0:
+            cen = b1
+            fc = b1f
+        else:
+            cen = b2
+            fc = b2f
+        if fc >= 1e299:
+            break
+        found, qx, qy = _brent_seed(A, B, n1, n2, cx, cy, k00, k01, k10, k11, inside, sgn,
+                                    cen - step, cen + step, cen, fc, max_iter)
+        if found:
+            return True, qx, qy
+    return False, 0.0, 0.0
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _brent_seed(A, B, n1, n2, cx, cy, k00, k01, k10, k11, inside, sgn, a, b, x0, f0, max_iter):
+    """Brent minimisation (golden section + parabolic steps) of sgn·h' on [a, b] from x0, stopping
+    at the first far-side support point. Returns ``(found, qx, qy)``."""
+    cg = 0.5 * (3.0 - math.sqrt(5.0))
+    x = w = v = x0
+    fx = fw = fv = f0
+    d = 0.0
+    e = 0.0
+    for _ in range(max_iter):
+        xm = 0.5 * (a + b)
+        tol1 = 1e-9 * abs(x) + 1e-11
+        tol2 = 2.0 * tol1
+        if abs(x - xm) <= tol2 - 0.5 * (b - a):
+            break
+        use_golden = True
+        if abs(e) > tol1:
+            r = (x - w) * (fx - fv)
+            q = (x - v) * (fx - fw)
+            p = (x - v) * q - (x - w) * r
+            q = 2.0 * (q - r)
+            if q > 0.0:
+                p = -p
+            q = abs(q)
+            etemp = e
+            e = d
+            if abs(p) < abs(0.5 * q * etemp) and p > q * (a - x) and p < q * (b - x):
+                d = p / q
+                u = x + d
+                if u - a < tol2 or b - u < tol2:
+                    d = tol1 if xm - x >= 0.0 else -tol1
+                use_golden = False
+        if use_golden:
+            e = (a - x) if x >= xm else (b - x)
+            d = cg * e
+        u = x + d if abs(d) >= tol1 else x + (tol1 if d >= 0.0 else -tol1)
+        fu_raw, qx, qy = _conic_f(u, A, B, n1, n2, cx, cy, k00, k01, k10, k11)
+        if _wrong_side(qx, qy, inside):
+            return True, qx, qy
+        fu = sgn * fu_raw
+        if fu <= fx:
+            if u >= x:
+                a = x
+            else:
+                b = x
+            v, w, x = w, x, u
+            fv, fw, fx = fw, fx, fu
+        else:
+            if u < x:
+                a = u
+            else:
+                b = u
+            if fu <= fw or w == x:
+                v, w = w, u
+                fv, fw = fw, fu
+            elif fu <= fv or v == x or v == w:
+                v = u
+                fv = fu
+    return False, 0.0, 0.0
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _march(cx, cy, Mx, My, mx, my, A, B, n1, n2, u_in, sgn, lim, h0, u_first, xtol, max_iter):
+    """Bracket and polish the crossing on one side of an inside parameter ``u_in`` along the conic.
+
+    ``sgn`` = +1 / -1 the direction; the step starts at ``h0`` and doubles, up to ``lim``.
+    ``u_first`` (NaN for none) is a first trial (the warm-start crossing). Returns ``(u, status)``:
+    status 1 found, 0 no exit before ``lim`` (the curve stays inside), -1 root not converged.
+    """
+    if u_first == u_first and sgn * (u_first - u_in) > 0.0 and sgn * (lim - u_first) > 0.0:
+        f, _ = _curve_g(_MODE_CONIC, u_first, cx, cy, Mx, My, mx, my, A, B, n1, n2)
+        if f >= 0.0:
+            r, ok = _root(_MODE_CONIC, cx, cy, Mx, My, mx, my, A, B, n1, n2, u_in, u_first, u_first, xtol, max_iter)
+            return r, 1 if ok else -1
+        u_in = u_first
+    h = h0
+    for _ in range(WALL_MARCH_MAX):
+        u = u_in + sgn * h
+        if sgn * (u - lim) >= 0.0:
+            u = lim
+        f, _ = _curve_g(_MODE_CONIC, u, cx, cy, Mx, My, mx, my, A, B, n1, n2)
+        if f >= 0.0:
+            r, ok = _root(_MODE_CONIC, cx, cy, Mx, My, mx, my, A, B, n1, n2, u_in, u, u, xtol, max_iter)
+            return r, 1 if ok else -1
+        if u == lim:
+            return u, 0
+        u_in = u
+        h *= 2.0
+    return u_in, 0
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _conic_local(A, B, n1, n2, cx, cy, Mx, My, mx, my, a0, a1, disc, circle, tol, max_iter, warm):
+    """Arc contact in the particle frame: conic c + M cos u + m sin u, span a0 -> a1 CCW."""
+    det = Mx * my - mx * My
+    if det == 0.0:
+        return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+    k00 = my / det
+    k01 = -mx / det
+    k10 = -My / det
+    k11 = Mx / det
+    # mapped particle centre (the particle centre is the local origin)
+    qcx = -(k00 * cx + k01 * cy)
+    qcy = -(k10 * cx + k11 * cy)
+    rho = math.sqrt(qcx * qcx + qcy * qcy)
+    inside = rho < 1.0
+    size = max(A, B)
+    xtol_len = tol * size
+    big = max(math.sqrt(Mx * Mx + My * My), math.sqrt(mx * mx + my * my))
+    xtol = xtol_len / big  # parameter tolerance (|dW/du| <= larger semi-axis)
+    rb = _rbound(A, B, n1, n2)
+    # ------------------------------------------------------------------ crossings on the full conic
+    if disc and circle:
+        r = math.sqrt(abs(det))
+        dcen = math.sqrt(cx * cx + cy * cy)
+        if dcen == 0.0:
+            warm[2] = 0.0
+            if r < A:
+                return -1, 0.0, 0.0, 0.0, 0.0, 0.0  # concentric circle inside the disc: no direction
+            return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+        if inside:
+            if dcen + A <= r:
+                warm[2] = 0.0
+                return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+        elif dcen >= r + A:
+            warm[2] = 0.0
+            return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+        if dcen + r <= A:
+            # degenerate: the circle wholly inside the disc; the same fallback as the general path
+            warm[2] = 0.0
+            return 2, A - dcen + r, cx / dcen, cy / dcen, cx, cy
+        ux = cx / dcen
+        uy = cy / dcen
+        aa = (dcen * dcen + A * A - r * r) / (2.0 * dcen)  # radical line, from the disc centre toward c
+        ww = math.sqrt(max(A * A - aa * aa, 0.0))
+        ex = aa * ux
+        ey = aa * uy
+        ax_ = ex + ww * uy
+        ay_ = ey - ww * ux
+        bx_ = ex - ww * uy
+        by_ = ey + ww * ux
+        # mapped angles of A, B about the centre (circle: K = r R(-th), the angle is the wall's angle)
+        phA = math.atan2(k10 * (ax_ - cx) + k11 * (ay_ - cy), k00 * (ax_ - cx) + k01 * (ay_ - cy))
+        phB = math.atan2(k10 * (bx_ - cx) + k11 * (by_ - cy), k00 * (bx_ - cx) + k01 * (by_ - cy))
+        if inside:
+            nfx, nfy = -ux, -uy
+            tD = aa - (dcen - r)  # D = (dcen - r) u, E = aa u, along n_f = -u
+            tC = A + aa
+        else:
+            nfx, nfy = ux, uy
+            tD = (dcen - r) - aa
+            tC = A - aa
+        phD = math.atan2(k10 * (ex + tD * nfx - cx) + k11 * (ey + tD * nfy - cy),
+                         k00 * (ex + tD * nfx - cx) + k01 * (ey + tD * nfy - cy))
+        phB = phD + abs(_wrap(phB - phD))
+        phA = phD - abs(_wrap(phA - phD))
+        uA = phA
+        uB = phB
+        uD = phD
+    else:
+        # bounding-circle reject: the particle's circle (radius rb) maps inside a circle of rb / b_min
+        b_min = abs(det) / big
+        if (inside and rho + rb / b_min < 1.0) or (not inside and rho - rb / b_min > 1.0):
+            warm[2] = 0.0
+            return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+        found = False
+        us = 0.0
+        if warm[2] != 0.0:
+            us = 0.5 * (warm[0] + warm[1])
+            found = _curve_g(_MODE_CONIC, us, cx, cy, Mx, My, mx, my, A, B, n1, n2)[0] < 0.0
+        if not found:
+            us = math.atan2(qcy, qcx)
+            found = _curve_g(_MODE_CONIC, us, cx, cy, Mx, My, mx, my, A, B, n1, n2)[0] < 0.0
+        if not found:
+            psi0 = math.atan2(qcy, qcx) if inside else math.atan2(-qcy, -qcx)
+            ok, px_, py_ = _conic_seed(A, B, n1, n2, cx, cy, k00, k01, k10, k11, rho, rb / b_min, inside, psi0,
+                                       max_iter)
+            if not ok:
+                warm[2] = 0.0
+                return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+            # the segment (mapped centre -> far support point) crosses the unit circle inside the particle
+            ddx = px_ - qcx
+            ddy = py_ - qcy
+            qa = ddx * ddx + ddy * ddy
+            qb = qcx * ddx + qcy * ddy
+            qc = qcx * qcx + qcy * qcy - 1.0
+            disc_q = max(qb * qb - qa * qc, 0.0)
+            if inside:
+                tau = (-qb + math.sqrt(disc_q)) / qa
+            else:
+                tau = (-qb - math.sqrt(disc_q)) / qa
+            us = math.atan2(qcy + tau * ddy, qcx + tau * ddx)
+            if _curve_g(_MODE_CONIC, us, cx, cy, Mx, My, mx, my, A, B, n1, n2)[0] >= 0.0:
+                warm[2] = 0.0
+                return 0, 0.0, 0.0, 0.0, 0.0, 0.0  # tangency to round-off: zero overlap
+        h0 = _MARCH_FRAC * min(A, B) / big
+        ua0 = math.nan
+        ub0 = math.nan
+        if warm[2] != 0.0:
+            ua0 = us + _wrap(warm[0] - us)
+            ub0 = us + _wrap(warm[1] - us)
+        uA, sa = _march(cx, cy, Mx, My, mx, my, A, B, n1, n2, us, -1.0, us - _TWO_PI, h0, ua0, xtol, max_iter)
+        sb = 0
+        uB = us
+        if sa == 1:
+            uB, sb = _march(cx, cy, Mx, My, mx, my, A, B, n1, n2, us, 1.0, uA + _TWO_PI, h0, ub0, xtol, max_iter)
+        if sa < 0 or sb < 0:
+            warm[2] = 0.0
+            return -1, 0.0, 0.0, 0.0, 0.0, 0.0
+        if sa == 0 or sb == 0 or uB - uA >= _TWO_PI:
+            # the whole conic (on that side) stays inside the particle: degenerate fallback, code 2
+            warm[2] = 0.0
+            dcx = cx
+            dcy = cy
+            dd = math.sqrt(dcx * dcx + dcy * dcy)
+            if dd == 0.0:
+                return -1, 0.0, 0.0, 0.0, 0.0, 0.0
+            s_out, ok = _ray_exit(cx, cy, dcx / dd, dcy / dd, A, B, n1, n2, rb, -1.0, xtol_len, max_iter)
+            return 2, s_out + big, dcx / dd, dcy / dd, cx, cy
+        ax_, ay_ = cx + Mx * math.cos(uA) + mx * math.sin(uA), cy + My * math.cos(uA) + my * math.sin(uA)
+        bx_, by_ = cx + Mx * math.cos(uB) + mx * math.sin(uB), cy + My * math.cos(uB) + my * math.sin(uB)
+        ex = 0.5 * (ax_ + bx_)
+        ey = 0.5 * (ay_ + by_)
+        chx = bx_ - ax_
+        chy = by_ - ay_
+        lch = math.sqrt(chx * chx + chy * chy)
+        if lch <= 0.0:
+            warm[2] = 0.0
+            return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+        nfx = chy / lch
+        nfy = -chx / lch
+        if inside:
+            if nfx * (ex - cx) + nfy * (ey - cy) < 0.0:
+                nfx, nfy = -nfx, -nfy
+        elif nfx * ex + nfy * ey < 0.0:
+            nfx, nfy = -nfx, -nfy
+        # D: the bisector E + t n_f meets the conic: |q(t)| = 1 in mapped space (E is inside the conic)
+        qex = k00 * (ex - cx) + k01 * (ey - cy)
+        qey = k10 * (ex - cx) + k11 * (ey - cy)
+        qnx = k00 * nfx + k01 * nfy
+        qny = k10 * nfx + k11 * nfy
+        qa = qnx * qnx + qny * qny
+        qb = qex * qnx + qey * qny
+        qc = qex * qex + qey * qey - 1.0
+        sq = math.sqrt(max(qb * qb - qa * qc, 0.0))
+        tD = (-qb + sq) / qa if inside else (-qb - sq) / qa
+        uD = us + _wrap(math.atan2(qey + tD * qny, qex + tD * qnx) - us)
+        tC, okc = _ray_exit(ex, ey, nfx, nfy, A, B, n1, n2, rb, -1.0, xtol_len, max_iter)
+        if not okc:
+            warm[2] = 0.0
+            return -1, 0.0, 0.0, 0.0, 0.0, 0.0
+    case, u_end = _pick_case(uA, uB, uD, a0, a1, True)
+    if case == 0:
+        warm[2] = 0.0
+        return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+    warm[0] = uA
+    warm[1] = uB
+    warm[2] = 1.0
+    warm[3] = uD
+    delta = tC - tD
+    if case == 1:
+        if delta <= 0.0:
+            return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+        return 1, delta, nfx, nfy, ex, ey
+    vx = cx + Mx * math.cos(u_end) + mx * math.sin(u_end)
+    vy = cy + My * math.cos(u_end) + my * math.sin(u_end)
+    if disc and circle:
+        rv = math.sqrt(vx * vx + vy * vy)
+        if rv >= A:
+            return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+        s = A - rv
+        if rv <= 0.0:
+            return 1, s, nfx, nfy, vx, vy
+        lam = -tD / delta if delta > 0.0 else 0.0
+        mxx = vx / rv
+        myy = vy / rv
+        return 1, s, mxx, myy, vx + lam * s * mxx, vy + lam * s * myy
+    return _vertex(vx, vy, ex, ey, nfx, nfy, tD, tC, A, B, n1, n2, rb, xtol_len, max_iter)
+
+
+# ----------------------------------------------------------------------------------------------- kernels
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _wall_contact(x, y, th, A, B, n1, n2, kind, params, tol, max_iter, warm):
+    """Contact of one posed particle with one wall, both in the wall's own frame.
+
+    Args:
+        x, y: particle centre [m]; th: orientation [rad]; A, B [m], n1, n2: shape.
+        kind: one of ``WALL_*``; params: (8,) float64 row (solver.model).
+        tol: tolerance relative to the particle size max(A, B); max_iter: bound on every solve.
+        warm: (4,) float64 in/out ``[uA, uB, flag, uD]`` (flag 0: cold).
+
+    Returns:
+        ``(code, overlap [m], nx, ny, px [m], py [m])``: normal from the particle to the wall, point
+        in the wall frame; code 0 apart, 1 contact, 2 contact after a fallback, -1 failed.
+    """
+    c = math.cos(th)
+    s = math.sin(th)
+    disc = A == B and n1 == 2.0 and n2 == 2.0
+    if kind == WALL_SEGMENT:
+        p0x = c * (params[0] - x) + s * (params[1] - y)
+        p0y = -s * (params[0] - x) + c * (params[1] - y)
+        p1x = c * (params[2] - x) + s * (params[3] - y)
+        p1y = -s * (params[2] - x) + c * (params[3] - y)
+        code, ov, nx, ny, px, py = _seg_local(A, B, n1, n2, p0x, p0y, p1x, p1y, disc, tol, max_iter, warm)
+    elif kind == WALL_ARC or kind == WALL_ELLIPSE_ARC:
+        ccx = c * (params[0] - x) + s * (params[1] - y)
+        ccy = -s * (params[0] - x) + c * (params[1] - y)
+        if kind == WALL_ARC:
+            r = params[2]
+            wMx, wMy = r, 0.0
+            a0 = params[3]
+            a1 = params[4]
+            circle = True
+        else:
+            wMx, wMy = params[2], params[3]
+            a0 = params[5]
+            a1 = params[6]
+            circle = False
+        if kind == WALL_ARC:
+            wmx, wmy = 0.0, params[2]
+        else:
+            wmx, wmy = -params[4] * wMy, params[4] * wMx
+        Mx = c * wMx + s * wMy
+        My = -s * wMx + c * wMy
+        mx = c * wmx + s * wmy
+        my = -s * wmx + c * wmy
+        code, ov, nx, ny, px, py = _conic_local(
+            A, B, n1, n2, ccx, ccy, Mx, My, mx, my, a0, a1, disc, circle, tol, max_iter, warm
+        )
+    else:
+        return -1, 0.0, 0.0, 0.0, 0.0, 0.0
+    if code == 0 or code == -1:
+        return code, 0.0, 0.0, 0.0, 0.0, 0.0
+    return code, ov, c * nx - s * ny, s * nx + c * ny, x + c * px - s * py, y + s * px + c * py
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _wall_bbox(kind, params):
+    """Exact axis-aligned box ``(xmin, ymin, xmax, ymax)`` [m] of one wall curve (its span only)."""
+    if kind == WALL_SEGMENT:
+        return (min(params[0], params[2]), min(params[1], params[3]),
+                max(params[0], params[2]), max(params[1], params[3]))
+    cx = params[0]
+    cy = params[1]
+    if kind == WALL_ARC:
+        Mx, My, mx, my = params[2], 0.0, 0.0, params[2]
+        a0, a1 = params[3], params[4]
+    else:
+        Mx, My = params[2], params[3]
+        mx, my = -params[4] * My, params[4] * Mx
+        a0, a1 = params[5], params[6]
+    span = a1 - a0
+    xmin = ymin = 1e300
+    xmax = ymax = -1e300
+    # end points, then the stationary parameters of x(u) and y(u) that lie on the span
+    for k in range(6):
+        if k == 0:
+            u = a0
+        elif k == 1:
+            u = a1
+        elif k == 2:
+            u = math.atan2(mx, Mx)
+        elif k == 3:
+            u = math.atan2(mx, Mx) + math.pi
+        elif k == 4:
+            u = math.atan2(my, My)
+        else:
+            u = math.atan2(my, My) + math.pi
+        if k >= 2 and _mod2pi(u - a0) > span:
+            continue
+        px = cx + Mx * math.cos(u) + mx * math.sin(u)
+        py = cy + My * math.cos(u) + my * math.sin(u)
+        xmin = min(xmin, px)
+        xmax = max(xmax, px)
+        ymin = min(ymin, py)
+        ymax = max(ymax, py)
+    return xmin, ymin, xmax, ymax
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _wall_contact_many(pose, shape, kind, params, tol, max_iter, warm, out, code):
+    for k in range(pose.shape[0]):
+        cd, ov, nx, ny, px, py = _wall_contact(
+            pose[k, 0], pose[k, 1], pose[k, 2], shape[k, 0], shape[k, 1], shape[k, 2], shape[k, 3],
+            kind[k], params[k], tol, max_iter, warm[k],
+        )
+        code[k] = cd
+        out[k, 0] = ov
+        out[k, 1] = nx
+        out[k, 2] = ny
+        out[k, 3] = px
+        out[k, 4] = py
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _wall_bbox_many(kind, params, out):
+    for k in range(kind.shape[0]):
+        b = _wall_bbox(kind[k], params[k])
+        for j in range(4):
+            out[k, j] = b[j]
+
+
+# ----------------------------------------------------------------------------------------------- numpy API
+def _check_walls(wall_kind, wall_params, n: int | None = None):
+    kind = np.asarray(wall_kind, dtype=np.int64).reshape(-1)
+    params = np.asarray(wall_params, dtype=np.float64)
+    if params.ndim == 1:
+        params = params.reshape(1, -1)
+    if params.ndim != 2 or params.shape[1] != 8:
+        raise ValueError(f"wall_params: expected (N, 8) float64 rows (solver.model), got shape {np.shape(wall_params)}")
+    if n is None:
+        n = max(len(kind), len(params))
+    if len(kind) == 1 and n > 1:
+        kind = np.full(n, kind[0], dtype=np.int64)
+    if len(params) == 1 and n > 1:
+        params = np.repeat(params, n, axis=0)
+    if len(kind) != n or len(params) != n:
+        raise ValueError(f"wall_kind / wall_params: expected {n} rows, got {len(kind)} and {len(params)}")
+    bad = ~np.isin(kind, (WALL_SEGMENT, WALL_ARC, WALL_ELLIPSE_ARC))
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        raise ValueError(f"wall_kind[{k}] = {kind[k]}: expected 0 (segment), 1 (arc) or 2 (elliptic arc)")
+    if not np.isfinite(params).all():
+        k = int(np.flatnonzero(~np.isfinite(params).all(axis=1))[0])
+        raise ValueError(f"wall_params[{k}] = {params[k].tolist()}: expected finite values")
+    return np.ascontiguousarray(kind), np.ascontiguousarray(params)
+
+
+def wall_contact_batch(pose, shape, wall_kind, wall_params, *, tol=1e-10, max_iter=50, warm=None):
+    """Particle–wall contacts, one wall per particle (rows broadcast when one of them has one row).
+
+    Args:
+        pose: (N, 3) float64 ``[x m, y m, theta rad]`` in the wall's own frame (or (3,)).
+        shape: (N, 4) float64 ``[A m, B m, n1, n2]`` (or (4,)).
+        wall_kind: (N,) int64 (or scalar), one of ``solver.model.WALL_*``.
+        wall_params: (N, 8) float64 rows as in ``solver.model`` (or (8,)).
+        tol: solve tolerance relative to the particle size ``max(A, B)``.
+        max_iter: bound on every iterative solve.
+        warm: optional (N, 4) float64 warm-start storage, updated in place (zeros: cold).
+
+    Returns:
+        ``(overlap (N,) [m], normal (N, 2), point (N, 2) [m], ok (N,) bool)``: overlap 0 where apart;
+        unit normal from the particle toward the wall (force on the particle along -normal); contact
+        point in the wall frame; ``ok`` False where the solve failed (kernel code -1).
+    """
+    p = np.asarray(pose, dtype=np.float64)
+    if p.ndim == 1:
+        p = p.reshape(1, -1)
+    if p.ndim != 2 or p.shape[1] != 3 or not np.isfinite(p).all():
+        raise ValueError(f"pose: expected finite (N, 3) [x m, y m, theta rad], got shape {np.shape(pose)}")
+    s = check_shapes(shape)
+    n = max(len(p), len(s), np.size(wall_kind), len(np.atleast_2d(np.asarray(wall_params))))
+    if len(p) == 1 and n > 1:
+        p = np.repeat(p, n, axis=0)
+    if len(s) == 1 and n > 1:
+        s = np.repeat(s, n, axis=0)
+    if len(p) != n or len(s) != n:
+        raise ValueError(f"pose / shape: expected {n} rows, got {len(p)} and {len(s)}")
+    kind, params = _check_walls(wall_kind, wall_params, n)
+    if warm is None:
+        warm = np.zeros((n, 4))
+    elif warm.shape != (n, 4) or warm.dtype != np.float64 or not warm.flags.c_contiguous:
+        raise ValueError(f"warm: expected a C-contiguous ({n}, 4) float64 array")
+    out = np.zeros((n, 5))
+    code = np.zeros(n, dtype=np.int64)
+    _wall_contact_many(np.ascontiguousarray(p), s, kind, params, float(tol), int(max_iter), warm, out, code)
+    return out[:, 0].copy(), out[:, 1:3].copy(), out[:, 3:5].copy(), code >= 0
+
+
+def wall_bbox(wall_kind, wall_params):
+    """Exact axis-aligned boxes of wall curves.
+
+    Args:
+        wall_kind: (W,) int64 (or scalar); wall_params: (W, 8) float64 (or (8,)), as in ``solver.model``.
+
+    Returns:
+        (W, 4) float64 [m] ``[xmin, ymin, xmax, ymax]``.
+    """
+    kind, params = _check_walls(wall_kind, wall_params)
+    out = np.empty((len(kind), 4))
+    _wall_bbox_many(kind, params, out)
+    return out
