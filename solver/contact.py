@@ -1,0 +1,1128 @@
+"""Particle–particle narrow phase for 2D superellipses: the founding paper's chord geometry and the MTD.
+
+Geometry (Fu Hong et al. 2008 §2.2, DESIGN.md §3): where the boundaries of particles i and j cross at
+two points A, B, the contact point is the midpoint m of AB, the normal n is perpendicular to AB and
+points from i to j, and the overlap is |CD|, where C is i's boundary point on the perpendicular
+bisector of AB inside j and D is j's boundary point on it inside i. No crossing: apart; a tangent
+(A == B): zero overlap. The MTD geometry instead uses the minimum translational distance
+``delta = min_phi h_i(n) + h_j(-n) - (c_j - c_i)·n`` over the closed-form support function ``h``
+(``solver.shapes``), normal ``n(phi*)`` and the midpoint of the two support points. Both definitions
+agree as ``delta -> 0`` (research/superellipse-dem.md §1.2).
+
+Methods (``METHODS``, ids in ``METHOD_IDS``):
+
+- ``"paper"`` (0): exactly as published. Reject by bounding circles and the exact bounding rectangles
+  (axis-aligned boxes of the rotated shapes); start Newton's method with a downhill factor λ
+  (牛顿下山法: the full step is halved until ``|(F_i, F_j)|`` decreases) on ``F_i = F_j = 0`` from two
+  corners of the rectangles' overlap region where the two rectangle outlines cross (the paper's
+  "intersection points of the two bounding rectangles"; if the outlines do not cross twice, two
+  opposite corners of the overlap region). C and D by a safeguarded 1-D Newton along the bisector;
+  the normal's sign is the paper's local x axis, ``n·(c_j - c_i) > 0``. Both starts failing: apart
+  (the paper's "no root"); one root, or both starts on the same root: **failure** (code -1). It never
+  falls back and has no disc fast path, because it is the baseline being measured.
+- ``"intersection"`` (1): the same geometry solved robustly. i's boundary is walked in a smooth
+  two-chart parameter ``tau`` (below). Seed: i's support point towards c_j, after a separating-axis test
+  along the centre line (``h_i(u) + h_j(-u) < |c_j - c_i|``: apart, two support evaluations); if it is
+  not inside j, ``f(tau) = F_j(x_i(tau))`` is minimised along i's boundary from there (secant steps on
+  f', then Illinois) until a point inside j appears (``_descend``). From the seed each crossing is
+  found by walking out (``_exit_root``): a first step from the quadratic model of f (f'' by one forward
+  difference), then Newton kept inside the [inside, outside] bracket, to ``|f| <= tol`` plus one free
+  Newton polish (or a Newton step below ``1e-2·sqrt(tol)``, whose remaining error is ~step²). C and D:
+  safeguarded Newton along the bisector from the sagitta of i's arc. Warm start: ``warm[0], warm[1]`` =
+  previous ``tau_A, tau_B``; Newton on ``f`` from each (the paper's 2×2 Newton on (F_i, F_j) restricted
+  to i's boundary, where F_i = 0 holds identically), accepted only if both converge within
+  ``WARM_ITERS`` with the right crossing directions (f' < 0 at A, > 0 at B) and the arc between them
+  lies inside j; else the cold path. **Four crossings** (deep crossing overlaps of elongated seeds):
+  A, B are the two crossings that bound the arc of i inside j containing the seed, which is i's point
+  deepest into j in the sense of F_j whenever the descent was needed (the naive reference picks the
+  arc with the global minimum of F_j; the two agree when the support point towards c_j lies in it).
+  With ``fallback`` (default) a failure (no convergence, the whole boundary inside the other particle)
+  or a missed seed is handed to the MTD: apart if it finds a separating axis, else the chord geometry
+  is retried from i's support point along the MTD normal, else the MTD answer is returned (code 2).
+- ``"mtd"`` (2): the minimum translational distance. Cold: 16 angles around ``atan2(c_j - c_i)``; any
+  negative value is a separating axis (apart). The minimum sample's derivative sign picks the bracket,
+  then Illinois regula falsi on ``g'(phi) = (p_i - p_j)·n_perp`` (the support points give the derivative
+  exactly, envelope theorem), with a bisection step whenever a step did not halve the bracket (the
+  minimum is a sharp kink at flat faces), until the bracket or ``|g'|`` meets ``tol``. Warm: bracket
+  ``warm[3] ± WARM_DPHI`` if ``g'`` changes sign there. Fallback: the intersection method (code 2).
+  Measured (``seedsim.bench_contact``): robust but 2–4× slower than ``intersection`` here, because each
+  evaluation needs two support points (5 ``pow`` each for n1 == n2, a Newton for n1 != n2) against one
+  chart point and one F (4 ``pow``) for the walk, and the cold scan alone is 16 evaluations.
+
+Cheap rejection before any iteration: bounding circles (``max(A, B)`` for n <= 2, else ``sqrt(A²+B²)``),
+then the bounding rectangles: exact boxes for ``paper``; for the other methods the closed-form box of
+the enclosing shape with both exponents ``max(n1, n2)`` (exact when n1 == n2; avoids the support Newton
+when n1 != n2). A pair with warm data (in contact at the last step) skips the box test.
+
+Fast paths: disc–disc (A == B, n1 == n2 == 2 on both) is analytic in every method except ``paper``;
+exponents equal to 2 never call ``pow`` (``solver.shapes._powabs``).
+
+Two-chart boundary parameter ``tau`` in [0, 4) (one unit per quadrant, CCW from (A, 0)): in the first
+quadrant, for ``r = tau in [0, 1/2]`` ``y = B·eta, eta = 2 r 2^(-1/n2)``, ``x = A (1 - eta^n2)^(1/n1)``; for
+``r in [1/2, 1]`` ``x = A·xi, xi = 2 (1 - r) 2^(-1/n1)``, ``y = B (1 - xi^n1)^(1/n2)``; mirrored into the
+other quadrants. Unlike the trigonometric form it has bounded derivatives for every n > 1 (the usual
+``cos^(2/n)`` form crowds the central half of a flat n = 25 face into |t| < 2e-4).
+
+Kernel contract (ARCHITECTURE.md §3)::
+
+    _pp_contact(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j,
+                method_id, tol, max_iter, warm) -> (code, overlap [m], nx, ny, px [m], py [m])
+
+code 0 apart, 1 contact, 2 contact after a fallback, -1 every method failed. ``method_id`` is
+``METHOD_IDS[name]``, optionally ``| NO_FALLBACK``. ``tol`` is dimensionless: implicit-function residuals
+``|F| <= tol`` (F ≈ n·distance/size near a boundary) and MTD angle brackets ``<= tol`` [rad].
+``warm`` (4,) float64, in/out: ``warm[2]`` is a bit mask, 0 = cold, 1 = ``warm[0:2]`` hold tau_A,
+tau_B, 2 = ``warm[3]`` holds the MTD angle [rad]. Every loop is bounded; no allocation.
+
+Other kernels: ``_overlap_area(<same 14 pose/shape args>, tol, max_iter, warm) -> (code, area [m²], L [m])``: the lens area from A, B and the two
+boundary arcs (16-point Gauss–Legendre per chart piece) and the chord length L, for an area-based
+normal force (research brief §0.1: dA/dx = L·n).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from solver._jit import CACHE, FASTMATH
+from solver.shapes import _aabb_half, _grad_local, _powabs, _support, _support_local, _to_local, check_shapes
+
+__all__ = [
+    "METHODS",
+    "METHOD_IDS",
+    "NO_FALLBACK",
+    "ContactResult",
+    "contact_batch",
+    "overlap_area_batch",
+    "DEFAULT_MAX_ITER",
+    "WARM_ITERS",
+    "WARM_DPHI",
+]
+
+METHOD_IDS: dict[str, int] = {"paper": 0, "intersection": 1, "mtd": 2}
+METHODS: tuple[str, ...] = tuple(METHOD_IDS)
+#: bit OR-ed into a method id to forbid the fallback to the other robust method
+NO_FALLBACK = 8
+#: default iteration bound of every 1-D / 2-D solve
+DEFAULT_MAX_ITER = 50
+#: Newton iterations allowed per crossing in a warm start before going cold
+WARM_ITERS = 8
+#: half-width [rad] of the warm MTD bracket
+WARM_DPHI = 0.05
+#: paper method: halvings of the downhill factor before a start is declared failed
+PAPER_HALVINGS = 30
+#: samples of the cold MTD scan and of the cold intersection's seed scan
+N_SCAN = 16
+#: damped support fixed-point iterations for the intersection seed
+SEED_ITERS = 24
+#: two roots closer than this fraction of the smaller size are "the same root"
+SAME_ROOT = 1e-7
+
+_PAPER, _INTERSECTION, _MTD = 0, 1, 2
+_GL_X, _GL_W = (tuple(float(v) for v in a) for a in np.polynomial.legendre.leggauss(16))
+
+
+class ContactResult(NamedTuple):
+    """Result of :func:`contact_batch`: unpacks as ``overlap, normal, point, ok``.
+
+    Attributes:
+        overlap: (N,) float64 [m], 0 where apart.
+        normal: (N, 2) float64 unit normal from i to j (0 where apart).
+        point: (N, 2) float64 [m] contact point (0 where apart).
+        ok: (N,) bool, False where every method failed.
+        code: (N,) int64 kernel code (0 apart, 1 contact, 2 after a fallback, -1 failed); an attribute
+            of the returned object, not a tuple field.
+    """
+
+    overlap: np.ndarray
+    normal: np.ndarray
+    point: np.ndarray
+    ok: np.ndarray
+
+
+class _CodedResult(ContactResult):
+    """A :class:`ContactResult` that also carries ``code`` (tuple length stays 4)."""
+
+    code: np.ndarray
+
+
+# ------------------------------------------------------------------------------------- chart parameter
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _chart_q0(r, A, B, n1, n2, k1, k2):
+    """First-quadrant chart point (x, y) and derivative (dx/dr, dy/dr), r in [0, 1]."""
+    if r <= 0.5:
+        eta = 2.0 * r * k2
+        w = _powabs(eta, n2)
+        om = 1.0 - w
+        g = math.sqrt(om) if n1 == 2.0 else om ** (1.0 / n1)
+        dxde = 0.0
+        if eta > 0.0:
+            dxde = -A * g / om * (n2 / n1) * (w / eta)
+        return A * g, B * eta, dxde * 2.0 * k2, 2.0 * B * k2
+    xi = 2.0 * (1.0 - r) * k1
+    w = _powabs(xi, n1)
+    om = 1.0 - w
+    g = math.sqrt(om) if n2 == 2.0 else om ** (1.0 / n2)
+    dydx = 0.0
+    if xi > 0.0:
+        dydx = -B * g / om * (n1 / n2) * (w / xi)
+    return A * xi, B * g, -2.0 * k1 * A, -2.0 * k1 * dydx
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _chart(tau, A, B, n1, n2, k1, k2):
+    """Local boundary point and tangent d/dtau at chart parameter tau (any real, period 4)."""
+    fl = math.floor(tau)
+    r = tau - fl
+    q = int(fl) % 4
+    if q == 0:
+        x, y, dx, dy = _chart_q0(r, A, B, n1, n2, k1, k2)
+        return x, y, dx, dy
+    if q == 1:
+        x, y, dx, dy = _chart_q0(1.0 - r, A, B, n1, n2, k1, k2)
+        return -x, y, dx, -dy
+    if q == 2:
+        x, y, dx, dy = _chart_q0(r, A, B, n1, n2, k1, k2)
+        return -x, -y, -dx, -dy
+    x, y, dx, dy = _chart_q0(1.0 - r, A, B, n1, n2, k1, k2)
+    return x, -y, -dx, dy
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _chart_inv(lx, ly, A, B, n1, n2, k1, k2):
+    """Chart parameter tau in [0, 4) of a local point on (or near) the boundary."""
+    ax = abs(lx) / A
+    ay = abs(ly) / B
+    if _powabs(ay, n2) <= _powabs(ax, n1):
+        r0 = 0.5 * ay / k2
+    else:
+        r0 = 1.0 - 0.5 * ax / k1
+    r0 = min(max(r0, 0.0), 1.0)
+    if ly >= 0.0:
+        if lx > 0.0 or (lx == 0.0 and ly == 0.0):
+            return r0
+        return 2.0 - r0
+    if lx <= 0.0:
+        return 2.0 + r0
+    return 4.0 - r0 if r0 > 0.0 else 0.0
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _kk(n1, n2):
+    """Chart constants 2^(-1/n1), 2^(-1/n2)."""
+    k1 = math.sqrt(0.5) if n1 == 2.0 else 0.5 ** (1.0 / n1)
+    k2 = math.sqrt(0.5) if n2 == 2.0 else 0.5 ** (1.0 / n2)
+    return k1, k2
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _world_grad(wx, wy, xc, yc, c, s, A, B, n1, n2):
+    """F of a posed shape at a world point and its world gradient (F, Gx, Gy)."""
+    lx, ly = _to_local(wx, wy, xc, yc, c, s)
+    F, gx, gy = _grad_local(lx, ly, A, B, n1, n2)
+    return F, c * gx - s * gy, s * gx + c * gy
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _cross_eval(tau, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j):
+    """f = F_j at i's boundary point tau, df/dtau, and the world point."""
+    lx, ly, dlx, dly = _chart(tau, Ai, Bi, n1i, n2i, k1i, k2i)
+    wx = xi + ci * lx - si * ly
+    wy = yi + si * lx + ci * ly
+    wdx = ci * dlx - si * dly
+    wdy = si * dlx + ci * dly
+    F, Gx, Gy = _world_grad(wx, wy, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+    return F, Gx * wdx + Gy * wdy, wx, wy
+
+
+# ------------------------------------------------------------------------------------- 1-D solvers
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _ray_root(mx, my, ux, uy, xc, yc, c, s, A, B, n1, n2, s0, tol, max_iter):
+    """Distance s >= 0 with m + s·u on the boundary of a posed convex shape, m inside.
+
+    Newton on the convex f(s) = F(m + s u), safeguarded by the bracket [0, 2(A + B)] (the far end is
+    outside because |m - c| <= A + B). Returns (s, ok); m already outside (tangency round-off) gives 0.
+    """
+    lmx, lmy = _to_local(mx, my, xc, yc, c, s)
+    lux = c * ux + s * uy
+    luy = -s * ux + c * uy
+    f0 = _powabs(lmx / A, n1) + _powabs(lmy / B, n2) - 1.0
+    if f0 >= 0.0:
+        return 0.0, True
+    lo = 0.0
+    hi = 2.0 * (A + B)
+    x = min(max(s0, 0.0), hi)
+    if x == 0.0:
+        x = 1e-3 * min(A, B)
+    for _ in range(max_iter):
+        F, gx, gy = _grad_local(lmx + x * lux, lmy + x * luy, A, B, n1, n2)
+        df = gx * lux + gy * luy
+        if df > 0.0 and abs(F) <= 1e-2 * math.sqrt(tol) * df * (A + B):
+            return x - F / df, True  # the Newton step is tiny: quadratic convergence, no re-evaluation
+        if abs(F) <= tol:
+            if df > 0.0:  # free Newton polish
+                xp = x - F / df
+                if xp > 0.0:
+                    return xp, True
+            return x, True
+        if F < 0.0:
+            lo = x
+        else:
+            hi = x
+        xn = x - F / df if df > 0.0 else -1.0
+        if not (lo < xn < hi):
+            xn = 0.5 * (lo + hi)
+        if abs(xn - x) <= 1e-15 * (1.0 + abs(x)):
+            return xn, True
+        x = xn
+    return x, False
+
+
+# ------------------------------------------------------------------------------------- disc fast path
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _disc_disc(xi, yi, ri, xj, yj, rj, chord_point):
+    dx = xj - xi
+    dy = yj - yi
+    d2 = dx * dx + dy * dy
+    rs = ri + rj
+    if d2 >= rs * rs:
+        return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+    d = math.sqrt(d2)
+    if d > 0.0:
+        nx = dx / d
+        ny = dy / d
+    else:
+        nx = 1.0
+        ny = 0.0
+    ov = rs - d
+    a = ri - 0.5 * ov  # midpoint of the support points (MTD)
+    if chord_point and d > abs(ri - rj):
+        a = (d2 + ri * ri - rj * rj) / (2.0 * d)  # foot of the common chord
+    return 1, ov, nx, ny, xi + a * nx, yi + a * ny
+
+
+# ------------------------------------------------------------------------------------- chord geometry
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _chord_finish(ax, ay, bx, by, gx, gy, orient_by_point, xi, yi, ci, si, Ai, Bi, n1i, n2i,
+                  xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter):
+    """C, D and the overlap from the crossings A, B.
+
+    Normal: right normal of A -> B if ``orient_by_point`` (the arc A -> B of i, CCW, is inside j, so it
+    bulges to the right), else oriented by the centres (the paper's rule). (gx, gy) is a point of i's
+    arc used for the initial guess of C. Returns (code, overlap, nx, ny, px, py).
+    """
+    cx = bx - ax
+    cy = by - ay
+    L = math.sqrt(cx * cx + cy * cy)
+    scale = min(Ai, Bi, Aj, Bj)
+    if L <= 1e-13 * scale:
+        return 0, 0.0, 0.0, 0.0, 0.0, 0.0  # tangent: zero overlap
+    nx = cy / L
+    ny = -cx / L
+    mx = 0.5 * (ax + bx)
+    my = 0.5 * (ay + by)
+    if not orient_by_point:
+        if nx * (xj - xi) + ny * (yj - yi) < 0.0:
+            nx = -nx
+            ny = -ny
+    s0 = 0.1 * L
+    if orient_by_point:
+        s0 = (gx - mx) * nx + (gy - my) * ny  # sagitta of i's arc at its mid parameter
+        if s0 <= 0.0:
+            s0 = 0.1 * L
+    sc, okc = _ray_root(mx, my, nx, ny, xi, yi, ci, si, Ai, Bi, n1i, n2i, s0, tol, max_iter)
+    sd, okd = _ray_root(mx, my, -nx, -ny, xj, yj, cj, sj, Aj, Bj, n1j, n2j, s0, tol, max_iter)
+    if not (okc and okd):
+        return -1, 0.0, 0.0, 0.0, 0.0, 0.0
+    if sc + sd <= 0.0:
+        return 0, 0.0, 0.0, 0.0, 0.0, 0.0  # chord midpoint outside both: tangent within the tolerance
+    return 1, sc + sd, nx, ny, mx, my
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _seed_eval(alpha, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j):
+    """i's support point along world angle alpha: F_j there, world grad F_j, local point, h_i."""
+    ux = math.cos(alpha)
+    uy = math.sin(alpha)
+    lx, ly, h = _support_local(Ai, Bi, n1i, n2i, ci * ux + si * uy, -si * ux + ci * uy)
+    F, Gx, Gy = _world_grad(xi + ci * lx - si * ly, yi + si * lx + ci * ly, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+    return F, Gx, Gy, lx, ly, h
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _intersection_seed(alpha, check_axis, xi, yi, thi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+                       xj, yj, thj, cj, sj, Aj, Bj, n1j, n2j):
+    """A chart parameter of i's boundary inside j, from i's support point along world angle alpha.
+
+    If that support point is not inside j, f(tau) = F_j(x_i(tau)) is minimised along i's boundary from
+    it (``_descend``) until a point inside j appears; the minimiser is i's boundary point deepest into j
+    in the sense of F_j. With ``check_axis`` the first
+    direction is also tried as a separating axis (h_i(u) + h_j(-u) < d·u: apart, cheaply).
+    Returns (tau, f, df, status): status 1 found, 0 separated by the axis, 3 not found.
+    """
+    F, Gx, Gy, lx, ly, h = _seed_eval(alpha, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+    if check_axis and F >= 0.0:
+        ux = math.cos(alpha)
+        uy = math.sin(alpha)
+        hj = _support(xj, yj, thj, Aj, Bj, n1j, n2j, -ux, -uy)[2]
+        if h + hj < (xj - xi) * ux + (yj - yi) * uy:
+            return 0.0, 0.0, 0.0, 0
+    if F < 0.0:
+        t = _chart_inv(lx, ly, Ai, Bi, n1i, n2i, k1i, k2i)
+        f, df, _, _ = _cross_eval(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+        if f < 0.0:
+            return t, f, df, 1
+    return _descend(_chart_inv(lx, ly, Ai, Bi, n1i, n2i, k1i, k2i), xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+                    xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _descend(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j):
+    """Minimise f(tau) = F_j(x_i(tau)) from t until f < 0: a 0.02 step downhill, then secant steps on f'
+    (1x to 4x the last step) until the minimum is bracketed, then Illinois regula falsi on f'; every
+    third Illinois point also tries j's normal there as a separating axis (``_axis_separates``).
+    Returns (tau, f, df, status 1 found / 0 separated / 3 not found)."""
+    f, df, _, _ = _cross_eval(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+    if f < 0.0:
+        return t, f, df, 1
+    dirn = -1.0 if df > 0.0 else 1.0
+    step = 0.02
+    a = t
+    fa = f
+    dfa = df
+    bracketed = False
+    b = t
+    dfb = df
+    tn = a + dirn * step
+    for _ in range(SEED_ITERS):
+        fn, dfn, _, _ = _cross_eval(tn, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+        if fn < 0.0:
+            return tn, fn, dfn, 1
+        if dirn * dfn > 0.0:
+            b = tn
+            dfb = dfn
+            bracketed = True
+            break
+        # secant on f' predicts the minimiser; at least 1x and at most 4x the last step, <= 0.5
+        last = tn - a
+        den = dfn - dfa
+        grow = 2.0
+        if den * last > 0.0:
+            grow = min(max((-dfn * last / den) / last, 1.0), 4.0)
+        nxt = grow * last
+        if abs(nxt) > 0.5:
+            nxt = math.copysign(0.5, nxt)
+        a = tn
+        fa = fn
+        dfa = dfn
+        tn = a + nxt
+    if not bracketed:
+        return t, f, df, 3
+    # order the bracket so that f'(lo) < 0 < f'(hi)
+    if a < b:
+        lo, glo, hi, ghi = a, dfa, b, dfb
+    else:
+        lo, glo, hi, ghi = b, dfb, a, dfa
+    if not (glo < 0.0 < ghi):
+        return t, f, df, 3
+    side = 0
+    for it in range(3 * SEED_ITERS):
+        x = (lo * ghi - hi * glo) / (ghi - glo)
+        fx, gx, wx, wy = _cross_eval(x, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+        if fx < 0.0:
+            return x, fx, gx, 1
+        if it % 3 == 0 and _axis_separates(wx, wy, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j):
+            return x, fx, gx, 0
+        if gx < 0.0:
+            lo = x
+            glo = gx
+            if side == -1:
+                ghi *= 0.5
+            side = -1
+        else:
+            hi = x
+            ghi = gx
+            if side == 1:
+                glo *= 0.5
+            side = 1
+        if hi - lo <= 1e-13:
+            break
+    return t, f, df, 3
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _axis_separates(wx, wy, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j):
+    """True if j's outward normal at the world point (wx, wy) near j separates the two particles:
+    h_i(u) + h_j(-u) < (c_j - c_i)·u with u = -grad F_j / |grad F_j| (a certificate of separation)."""
+    _, Gx, Gy = _world_grad(wx, wy, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+    gn = math.sqrt(Gx * Gx + Gy * Gy)
+    if gn == 0.0:
+        return False
+    ux = -Gx / gn
+    uy = -Gy / gn
+    hi = _support_local(Ai, Bi, n1i, n2i, ci * ux + si * uy, -si * ux + ci * uy)[2]
+    hj = _support_local(Aj, Bj, n1j, n2j, -(cj * ux + sj * uy), -(-sj * ux + cj * uy))[2]
+    return hi + hj < (xj - xi) * ux + (yj - yi) * uy
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _exit_root(t0, f0, df0, direction, first, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+               xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter):
+    """The first crossing met walking from t0 (inside j) along ``direction`` (+1/-1).
+
+    First step ``first`` (> 0) if given, then Newton on f(tau) while f rises that way (else doubling
+    steps from 0.05), steps clamped to half a
+    chart unit; once a point outside j is seen the root is kept in the bracket [last inside, first
+    outside] and a step leaving it is replaced by bisection. Stops at |f| <= tol plus one free Newton
+    polish. Returns (tau, ok).
+    """
+    x = t0
+    f = f0
+    df = df0
+    lo = t0
+    hi = t0
+    have_hi = False
+    step = 0.05
+    small = 1e-2 * math.sqrt(tol)
+    for it in range(max_iter + 40):
+        if it == 0 and first > 0.0:
+            xn = x + direction * first  # the caller's quadratic-model prediction
+        elif direction * df > 0.0:
+            xn = x - f / df
+            if abs(xn - x) <= small and (not have_hi or min(lo, hi) <= xn <= max(lo, hi)):
+                return xn, True  # quadratic convergence: the remaining error is ~K·step² << tol
+        else:
+            xn = x + direction * step
+            step = min(2.0 * step, 1.0)
+        if have_hi:
+            if not (min(lo, hi) < xn < max(lo, hi)):
+                xn = 0.5 * (lo + hi)
+        else:
+            if direction * (xn - x) > 0.5:
+                xn = x + 0.5 * direction
+            elif direction * (xn - x) <= 0.0:
+                xn = x + direction * step
+            if direction * (xn - t0) >= 4.0:
+                return x, False
+        fn, dfn, _, _ = _cross_eval(xn, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+        if abs(fn) <= tol:
+            if dfn != 0.0:
+                xp = xn - fn / dfn
+                if abs(xp - xn) <= abs(hi - lo) or not have_hi:
+                    return xp, True
+            return xn, True
+        if fn < 0.0:
+            lo = xn
+        else:
+            hi = xn
+            have_hi = True
+        if have_hi and abs(hi - lo) <= 1e-15 * (1.0 + abs(lo)):
+            return 0.5 * (lo + hi), True
+        x = xn
+        f = fn
+        df = dfn
+    return x, False
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _crossings_from_seed(t0, f0, df0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+                         xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter):
+    """Both crossings around a seed inside j. Returns (tau_A, tau_B, ok) with tau_A < t0 < tau_B.
+
+    The first step on each side comes from the quadratic model f0 + f'·d + f''·d²/2 = 0, with f'' by a
+    forward difference (one evaluation; near the deepest point f' ~ 0 and Newton alone would overshoot
+    the tiny arc of a shallow contact by orders of magnitude).
+    """
+    eps = 1e-7
+    f1, df1, _, _ = _cross_eval(t0 + eps, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+    c2 = (df1 - df0) / eps
+    first_a = 0.0
+    first_b = 0.0
+    if c2 > 0.0:
+        disc = math.sqrt(df0 * df0 - 2.0 * c2 * f0)
+        first_b = (-df0 + disc) / c2
+        first_a = (df0 + disc) / c2
+    ta, ok1 = _exit_root(t0, f0, df0, -1.0, first_a, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+                         xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
+    if not ok1:
+        return 0.0, 0.0, False
+    tb, ok2 = _exit_root(t0, f0, df0, 1.0, first_b, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+                         xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
+    if not ok2 or not (ta < t0 < tb) or tb - ta >= 4.0:
+        return 0.0, 0.0, False
+    return ta, tb, True
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _warm_root(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol):
+    """Plain Newton on f(tau) from a previous root. Returns (tau, df, ok)."""
+    t0 = t
+    small = 1e-3 * math.sqrt(tol)
+    for _ in range(WARM_ITERS):
+        f, df, _, _ = _cross_eval(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+        if abs(f) <= tol:
+            if df != 0.0:
+                return t - f / df, df, True  # free Newton polish
+            return t, df, True
+        if df == 0.0:
+            return t, df, False
+        step = f / df
+        t = t - step
+        if abs(t - t0) > 0.25:
+            return t, df, False
+        if abs(step) <= small:
+            # quadratic convergence: the error after this step is ~K·step² << tol, no need to evaluate
+            return t, df, True
+    return t, 0.0, False
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _intersection(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, tol, max_iter, warm,
+                  seed_alpha):
+    """Robust chord geometry. Returns (code, overlap, nx, ny, px, py): 0 apart (separating axis),
+    1 contact, 3 no seed inside j found (the caller may ask the MTD), -1 failure. ``seed_alpha``: world
+    angle of the first seed direction (NaN: towards c_j, and the warm start is tried first)."""
+    ci = math.cos(thi)
+    si = math.sin(thi)
+    cj = math.cos(thj)
+    sj = math.sin(thj)
+    k1i, k2i = _kk(n1i, n2i)
+    done = False
+    ta = 0.0
+    tb = 0.0
+    gx = 0.0
+    gy = 0.0
+    if (int(warm[2]) & 1) != 0 and math.isnan(seed_alpha):
+        ta, dfa, oka = _warm_root(warm[0], xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+                                  xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol)
+        if oka and dfa < 0.0:
+            tb, dfb, okb = _warm_root(warm[1], xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+                                      xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol)
+            if okb and dfb > 0.0:
+                # unwrap tb after ta and check the arc between them is inside j
+                while tb <= ta:
+                    tb += 4.0
+                while tb - ta > 4.0:
+                    tb -= 4.0
+                fm, _, gx, gy = _cross_eval(0.5 * (ta + tb), xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+                                            xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+                done = fm < 0.0
+    if not done:
+        cold_axis = math.isnan(seed_alpha)
+        alpha = math.atan2(yj - yi, xj - xi) if cold_axis else seed_alpha
+        t0, f0, df0, status = _intersection_seed(alpha, cold_axis, xi, yi, thi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+                                                 xj, yj, thj, cj, sj, Aj, Bj, n1j, n2j)
+        if status != 1:
+            warm[2] = float(int(warm[2]) & 2)
+            return status, 0.0, 0.0, 0.0, 0.0, 0.0
+        ta, tb, ok = _crossings_from_seed(t0, f0, df0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+                                          xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
+        if not ok:
+            warm[2] = float(int(warm[2]) & 2)
+            return -1, 0.0, 0.0, 0.0, 0.0, 0.0
+        _, _, gx, gy = _cross_eval(0.5 * (ta + tb), xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+                                   xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+    lax, lay, _, _ = _chart(ta, Ai, Bi, n1i, n2i, k1i, k2i)
+    lbx, lby, _, _ = _chart(tb, Ai, Bi, n1i, n2i, k1i, k2i)
+    res = _chord_finish(xi + ci * lax - si * lay, yi + si * lax + ci * lay,
+                        xi + ci * lbx - si * lby, yi + si * lbx + ci * lby, gx, gy, True,
+                        xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
+    if res[0] == 1:
+        f4 = math.floor(ta / 4.0) * 4.0
+        warm[0] = ta - f4
+        warm[1] = tb - f4
+        warm[2] = float(int(warm[2]) | 1)
+    else:
+        warm[2] = float(int(warm[2]) & 2)
+    return res
+
+
+# ------------------------------------------------------------------------------------- MTD
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _mtd_eval(phi, xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j):
+    """g(phi) = h_i(n) + h_j(-n) - d·n [m], g'(phi) [m/rad] and the world support points."""
+    nx = math.cos(phi)
+    ny = math.sin(phi)
+    pix, piy, hi = _support(xi, yi, thi, Ai, Bi, n1i, n2i, nx, ny)
+    pjx, pjy, hj = _support(xj, yj, thj, Aj, Bj, n1j, n2j, -nx, -ny)
+    g = hi + hj - ((xj - xi) * nx + (yj - yi) * ny)
+    # d/dphi: (p_i - c_i - (p_j - c_j) - d)·n_perp = (p_i - p_j)·n_perp
+    gp = -(pix - pjx) * ny + (piy - pjy) * nx
+    return g, gp, pix, piy, pjx, pjy
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _mtd(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, tol, max_iter, warm):
+    """Minimum translational distance. Returns (code, depth, nx, ny, px, py), code -1 on failure."""
+    scale = min(Ai, Bi, Aj, Bj)
+    a = 0.0
+    b = 0.0
+    ga = 0.0
+    gb = 0.0
+    bracketed = False
+    if (int(warm[2]) & 2) != 0:
+        a = warm[3] - WARM_DPHI
+        b = warm[3] + WARM_DPHI
+        va, ga, _, _, _, _ = _mtd_eval(a, xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j)
+        if va < 0.0:
+            warm[2] = float(int(warm[2]) & 1)
+            return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+        if ga < 0.0:
+            vb, gb, _, _, _, _ = _mtd_eval(b, xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j)
+            if vb < 0.0:
+                warm[2] = float(int(warm[2]) & 1)
+                return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+            bracketed = gb > 0.0
+    if not bracketed:
+        phi0 = math.atan2(yj - yi, xj - xi)
+        step = 2.0 * math.pi / N_SCAN
+        vbest = np.inf
+        pbest = phi0
+        gbest = 0.0
+        for k in range(N_SCAN):
+            ph = phi0 + step * k
+            v, gp, _, _, _, _ = _mtd_eval(ph, xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j)
+            if v < 0.0:
+                warm[2] = float(int(warm[2]) & 1)
+                return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+            if v < vbest:
+                vbest = v
+                pbest = ph
+                gbest = gp
+        if gbest > 0.0:
+            b = pbest
+            gb = gbest
+            a = pbest - step
+            va, ga, _, _, _, _ = _mtd_eval(a, xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j)
+            bracketed = ga < 0.0
+        else:
+            a = pbest
+            ga = gbest
+            b = pbest + step
+            vb, gb, _, _, _, _ = _mtd_eval(b, xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j)
+            bracketed = gb > 0.0
+        if not bracketed:
+            warm[2] = float(int(warm[2]) & 1)
+            return -1, 0.0, 0.0, 0.0, 0.0, 0.0
+    # Illinois regula falsi on g'(phi) = 0 in [a, b], g'(a) < 0 < g'(b)
+    side = 0
+    x = 0.5 * (a + b)
+    g = 0.0
+    pix = 0.0
+    piy = 0.0
+    pjx = 0.0
+    pjy = 0.0
+    conv = False
+    gtol = tol * scale
+    xprev = a
+    width = 4.0 * (b - a)
+    for _ in range(3 * max_iter):
+        # Illinois step, or bisection when the last step did not halve the bracket (sharp kinks of g at
+        # flat faces make regula falsi crawl)
+        if b - a > 0.5 * width:
+            x = 0.5 * (a + b)
+        else:
+            x = (a * gb - b * ga) / (gb - ga)
+        width = b - a
+        g, gp, pix, piy, pjx, pjy = _mtd_eval(x, xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j)
+        # converged: g' small, or the iterate stalls at round-off (a kink of g on a flat face has no
+        # root of g', only a sign change)
+        if abs(gp) <= gtol or abs(x - xprev) <= 4e-16 * (1.0 + abs(x)):
+            conv = True
+            break
+        xprev = x
+        if gp < 0.0:
+            a = x
+            ga = gp
+            if side == -1:
+                gb *= 0.5
+            side = -1
+        else:
+            b = x
+            gb = gp
+            if side == 1:
+                ga *= 0.5
+            side = 1
+        if b - a <= max(tol, 4e-16 * (1.0 + abs(a) + abs(b))):
+            x = 0.5 * (a + b)
+            g, gp, pix, piy, pjx, pjy = _mtd_eval(x, xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j)
+            conv = True
+            break
+    if not conv:
+        warm[2] = float(int(warm[2]) & 1)
+        return -1, 0.0, 0.0, 0.0, 0.0, 0.0
+    warm[3] = x
+    warm[2] = float(int(warm[2]) | 2)
+    if g <= 0.0:
+        return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+    return 1, g, math.cos(x), math.sin(x), 0.5 * (pix + pjx), 0.5 * (piy + pjy)
+
+
+# ------------------------------------------------------------------------------------- paper
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _newton_downhill(x, y, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter):
+    """Newton's method with a downhill factor on (F_i, F_j) = 0 from (x, y). Returns (x, y, ok)."""
+    F1, a11, a12 = _world_grad(x, y, xi, yi, ci, si, Ai, Bi, n1i, n2i)
+    F2, a21, a22 = _world_grad(x, y, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+    nrm = math.sqrt(F1 * F1 + F2 * F2)
+    for _ in range(max_iter):
+        if nrm <= tol:
+            return x, y, True
+        det = a11 * a22 - a12 * a21
+        if det == 0.0 or not math.isfinite(det):
+            return x, y, False
+        dx = -(F1 * a22 - F2 * a12) / det
+        dy = -(a11 * F2 - a21 * F1) / det
+        lam = 1.0
+        accepted = False
+        for _h in range(PAPER_HALVINGS):
+            xn = x + lam * dx
+            yn = y + lam * dy
+            G1, b11, b12 = _world_grad(xn, yn, xi, yi, ci, si, Ai, Bi, n1i, n2i)
+            G2, b21, b22 = _world_grad(xn, yn, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+            nn = math.sqrt(G1 * G1 + G2 * G2)
+            if nn < nrm:
+                x, y, F1, F2, a11, a12, a21, a22, nrm = xn, yn, G1, G2, b11, b12, b21, b22, nn
+                accepted = True
+                break
+            lam *= 0.5
+        if not accepted:
+            return x, y, nrm <= tol
+    return x, y, nrm <= tol
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _paper(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, tol, max_iter,
+           hxi, hyi, hxj, hyj):
+    """The published method (see the module docstring). Returns (code, overlap, nx, ny, px, py)."""
+    ci = math.cos(thi)
+    si = math.sin(thi)
+    cj = math.cos(thj)
+    sj = math.sin(thj)
+    # overlap rectangle of the two bounding rectangles; an edge comes from box 0 (i) or 1 (j)
+    if xi - hxi >= xj - hxj:
+        x_lo, bxl = xi - hxi, 0
+    else:
+        x_lo, bxl = xj - hxj, 1
+    if xi + hxi <= xj + hxj:
+        x_hi, bxh = xi + hxi, 0
+    else:
+        x_hi, bxh = xj + hxj, 1
+    if yi - hyi >= yj - hyj:
+        y_lo, byl = yi - hyi, 0
+    else:
+        y_lo, byl = yj - hyj, 1
+    if yi + hyi <= yj + hyj:
+        y_hi, byh = yi + hyi, 0
+    else:
+        y_hi, byh = yj + hyj, 1
+    # corners (lo,lo), (hi,lo), (hi,hi), (lo,hi): the outlines cross there if the edges differ in origin
+    sx0 = x_lo
+    sy0 = y_lo
+    sx1 = x_hi
+    sy1 = y_hi
+    nfound = 0
+    for k in range(4):
+        cx = x_lo if (k == 0 or k == 3) else x_hi
+        cy = y_lo if k < 2 else y_hi
+        ex = bxl if (k == 0 or k == 3) else bxh
+        ey = byl if k < 2 else byh
+        if ex != ey:
+            if nfound == 0:
+                sx0, sy0 = cx, cy
+            elif nfound == 1:
+                sx1, sy1 = cx, cy
+            nfound += 1
+    if nfound != 2:  # nested or cross-shaped rectangles: two opposite corners of the overlap region
+        sx0, sy0, sx1, sy1 = x_lo, y_lo, x_hi, y_hi
+    ax, ay, oka = _newton_downhill(sx0, sy0, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j,
+                                   tol, max_iter)
+    bx, by, okb = _newton_downhill(sx1, sy1, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j,
+                                   tol, max_iter)
+    if not oka and not okb:
+        return 0, 0.0, 0.0, 0.0, 0.0, 0.0  # "no root": apart, as published
+    scale = min(Ai, Bi, Aj, Bj)
+    if not (oka and okb) or math.hypot(bx - ax, by - ay) <= SAME_ROOT * scale:
+        return -1, 0.0, 0.0, 0.0, 0.0, 0.0
+    return _chord_finish(ax, ay, bx, by, 0.0, 0.0, False, xi, yi, ci, si, Ai, Bi, n1i, n2i,
+                         xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
+
+
+# ------------------------------------------------------------------------------------- dispatcher
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _safe_radius(A, B, n1, n2):
+    """Cheap upper bound of the circumradius [m] (exact for n1, n2 <= 2)."""
+    if n1 <= 2.0 and n2 <= 2.0:
+        return max(A, B)
+    return math.sqrt(A * A + B * B)
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _pp_contact(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, method_id, tol, max_iter, warm):
+    """Particle–particle narrow phase (ARCHITECTURE.md §3).
+
+    Args:
+        xi, yi, thi, xj, yj, thj: poses [m, m, rad].
+        Ai, Bi, n1i, n2i, Aj, Bj, n1j, n2j: shapes [m, m, -, -].
+        method_id: ``METHOD_IDS[name]``, optionally ``| NO_FALLBACK``.
+        tol: dimensionless residual tolerance; max_iter: iteration bound of each solve.
+        warm: (4,) float64 in/out warm-start data (``warm[2] == 0``: cold).
+
+    Returns:
+        (code, overlap [m], nx, ny, px [m], py [m]); code 0 apart, 1 contact, 2 contact after a
+        fallback, -1 every method failed. The normal points from i to j.
+    """
+    method = method_id & 7
+    allow_fb = (method_id & NO_FALLBACK) == 0 and method != _PAPER
+    dx = xj - xi
+    dy = yj - yi
+    d2 = dx * dx + dy * dy
+    if method != _PAPER and Ai == Bi and Aj == Bj and n1i == 2.0 and n2i == 2.0 and n1j == 2.0 and n2j == 2.0:
+        return _disc_disc(xi, yi, Ai, xj, yj, Aj, method != _MTD)
+    rs = _safe_radius(Ai, Bi, n1i, n2i) + _safe_radius(Aj, Bj, n1j, n2j)
+    if d2 >= rs * rs:
+        warm[2] = 0.0
+        return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+    # the paper's bounding rectangles: exact axis-aligned boxes. For n1 != n2 outside the paper method,
+    # the closed-form box of the enclosing shape with both exponents max(n1, n2) (|u|^n decreases with n,
+    # so that shape contains this one) avoids the support Newton; it is exact whenever n1 == n2.
+    # A pair in contact at the last step (warm data present) skips the box test: the warm solve itself
+    # detects a separation (and then the cold path's separating-axis test rejects it).
+    if method == _PAPER or warm[2] == 0.0:
+        if method == _PAPER:
+            hxi, hyi = _aabb_half(thi, Ai, Bi, n1i, n2i)
+            hxj, hyj = _aabb_half(thj, Aj, Bj, n1j, n2j)
+        else:
+            mi = max(n1i, n2i)
+            mj = max(n1j, n2j)
+            hxi, hyi = _aabb_half(thi, Ai, Bi, mi, mi)
+            hxj, hyj = _aabb_half(thj, Aj, Bj, mj, mj)
+        if abs(dx) >= hxi + hxj or abs(dy) >= hyi + hyj:
+            warm[2] = 0.0
+            return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+    if method == _PAPER:
+        return _paper(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, tol, max_iter,
+                      hxi, hyi, hxj, hyj)
+    nan = math.nan
+    if method == _MTD:
+        res = _mtd(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, tol, max_iter, warm)
+        if res[0] >= 0 or not allow_fb:
+            return res
+        r2 = _intersection(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, tol, max_iter, warm, nan)
+        if r2[0] == 1:
+            return 2, r2[1], r2[2], r2[3], r2[4], r2[5]
+        if r2[0] == 0 or r2[0] == 3:
+            return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+        return r2
+    res = _intersection(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, tol, max_iter, warm, nan)
+    if res[0] == 0 or res[0] == 1:
+        return res
+    if not allow_fb:
+        if res[0] == 3:
+            return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+        return res
+    # no seed, or the chord solve failed: the MTD decides whether they overlap and where i is deepest
+    r2 = _mtd(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, tol, max_iter, warm)
+    if r2[0] == 0:
+        return r2
+    if r2[0] < 0:
+        return -1, 0.0, 0.0, 0.0, 0.0, 0.0
+    r3 = _intersection(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, tol, max_iter, warm,
+                       warm[3])
+    if r3[0] == 1:
+        return 2, r3[1], r3[2], r3[3], r3[4], r3[5]
+    return 2, r2[1], r2[2], r2[3], r2[4], r2[5]
+
+
+# ------------------------------------------------------------------------------------- overlap area
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _sector(ta, tb, A, B, n1, n2, k1, k2):
+    """∫ ½ (x y' - y x') dtau over tau in [ta, tb] (local frame) by Gauss–Legendre per chart piece."""
+    total = 0.0
+    a = ta
+    while a < tb:
+        b = min(tb, (math.floor(a * 2.0) + 1.0) * 0.5)
+        if b <= a:  # round-off at a piece boundary
+            b = min(tb, a + 0.5)
+        h = 0.5 * (b - a)
+        mid = 0.5 * (a + b)
+        acc = 0.0
+        for k in range(16):
+            x, y, dx, dy = _chart(mid + h * _GL_X[k], A, B, n1, n2, k1, k2)
+            acc += _GL_W[k] * (x * dy - y * dx)
+        total += 0.5 * h * acc
+        a = b
+    return total
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _overlap_area(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, tol, max_iter, warm):
+    """Lens (overlap) area [m²] and chord length L = |AB| [m] of two posed superellipses.
+
+    The crossings A, B come from the cold intersection solve; the lens boundary is i's arc A -> B (CCW)
+    followed by j's arc B -> A (CCW), and its area is the sum over the two arcs of
+    ∫ ½ (r - m) × dr = ½∫(x y' - y x') dtau (local) + ½ (c - m) × (end - start).
+    ``warm`` (4,) float64 is only used (as in ``_pp_contact``, the same array may be passed) when the
+    seed needs the MTD. Returns (code, area, L): code 0 apart, 1 ok, -1 failure (then area = L = 0).
+    """
+    ci = math.cos(thi)
+    si = math.sin(thi)
+    cj = math.cos(thj)
+    sj = math.sin(thj)
+    if Ai == Bi and Aj == Bj and n1i == 2.0 and n2i == 2.0 and n1j == 2.0 and n2j == 2.0:
+        d = math.hypot(xj - xi, yj - yi)
+        if d >= Ai + Aj:
+            return 0, 0.0, 0.0
+        rmin = min(Ai, Aj)
+        if d <= abs(Ai - Aj):
+            return 1, math.pi * rmin * rmin, 0.0
+    k1i, k2i = _kk(n1i, n2i)
+    k1j, k2j = _kk(n1j, n2j)
+    t0, f0, df0, status = _intersection_seed(math.atan2(yj - yi, xj - xi), True, xi, yi, thi, ci, si,
+                                             Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, thj, cj, sj, Aj, Bj, n1j, n2j)
+    if status == 0:
+        return 0, 0.0, 0.0
+    if status != 1:
+        # no seed by the fixed point: ask the MTD for the deepest direction
+        r = _mtd(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, tol, max_iter, warm)
+        if r[0] == 0:
+            return 0, 0.0, 0.0
+        if r[0] < 0:
+            return -1, 0.0, 0.0
+        t0, f0, df0, status = _intersection_seed(warm[3], False, xi, yi, thi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+                                                 xj, yj, thj, cj, sj, Aj, Bj, n1j, n2j)
+        if status != 1:
+            return -1, 0.0, 0.0
+    ta, tb, ok = _crossings_from_seed(t0, f0, df0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+                                      xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
+    if not ok:
+        return -1, 0.0, 0.0
+    lax, lay, _, _ = _chart(ta, Ai, Bi, n1i, n2i, k1i, k2i)
+    lbx, lby, _, _ = _chart(tb, Ai, Bi, n1i, n2i, k1i, k2i)
+    ax = xi + ci * lax - si * lay
+    ay = yi + si * lax + ci * lay
+    bx = xi + ci * lbx - si * lby
+    by = yi + si * lbx + ci * lby
+    mx = 0.5 * (ax + bx)
+    my = 0.5 * (ay + by)
+    area_i = _sector(ta, tb, Ai, Bi, n1i, n2i, k1i, k2i) + 0.5 * ((xi - mx) * (by - ay) - (yi - my) * (bx - ax))
+    # j's parameters of B (start) and A (end)
+    jbx, jby = _to_local(bx, by, xj, yj, cj, sj)
+    jax, jay = _to_local(ax, ay, xj, yj, cj, sj)
+    tjb = _chart_inv(jbx, jby, Aj, Bj, n1j, n2j, k1j, k2j)
+    tja = _chart_inv(jax, jay, Aj, Bj, n1j, n2j, k1j, k2j)
+    while tja <= tjb:
+        tja += 4.0
+    area_j = _sector(tjb, tja, Aj, Bj, n1j, n2j, k1j, k2j) + 0.5 * ((xj - mx) * (ay - by) - (yj - my) * (ax - bx))
+    return 1, area_i + area_j, math.hypot(bx - ax, by - ay)
+
+
+# ------------------------------------------------------------------------------------- batch wrappers
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _contact_many(pi, si_, pj, sj_, method_id, tol, max_iter, warm, code, overlap, normal, point):
+    for k in range(pi.shape[0]):
+        c, ov, nx, ny, px, py = _pp_contact(
+            pi[k, 0], pi[k, 1], pi[k, 2], si_[k, 0], si_[k, 1], si_[k, 2], si_[k, 3],
+            pj[k, 0], pj[k, 1], pj[k, 2], sj_[k, 0], sj_[k, 1], sj_[k, 2], sj_[k, 3],
+            method_id, tol, max_iter, warm[k],
+        )
+        code[k] = c
+        overlap[k] = ov
+        normal[k, 0] = nx
+        normal[k, 1] = ny
+        point[k, 0] = px
+        point[k, 1] = py
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _area_many(pi, si_, pj, sj_, tol, max_iter, code, area, chord):
+    warm = np.zeros(4)
+    for k in range(pi.shape[0]):
+        c, a, L = _overlap_area(
+            pi[k, 0], pi[k, 1], pi[k, 2], si_[k, 0], si_[k, 1], si_[k, 2], si_[k, 3],
+            pj[k, 0], pj[k, 1], pj[k, 2], sj_[k, 0], sj_[k, 1], sj_[k, 2], sj_[k, 3], tol, max_iter, warm,
+        )
+        warm[2] = 0.0
+        code[k] = c
+        area[k] = a
+        chord[k] = L
+
+
+def _check_poses(pose, n, name):
+    arr = np.ascontiguousarray(np.asarray(pose, dtype=np.float64))
+    if arr.ndim == 1:
+        arr = arr.reshape(1, -1)
+    if arr.shape != (n, 3) or not np.isfinite(arr).all():
+        raise ValueError(f"{name}: expected finite ({n}, 3) [x m, y m, theta rad], got shape {np.shape(pose)}")
+    return arr
+
+
+def _prepare(pose_i, shape_i, pose_j, shape_j):
+    si = check_shapes(shape_i, "shape_i")
+    sj = check_shapes(shape_j, "shape_j")
+    n = max(len(si), len(sj))
+    if len(si) == 1 and n > 1:
+        si = np.ascontiguousarray(np.repeat(si, n, axis=0))
+    if len(sj) == 1 and n > 1:
+        sj = np.ascontiguousarray(np.repeat(sj, n, axis=0))
+    if len(si) != n or len(sj) != n:
+        raise ValueError(f"shape_i/shape_j: expected the same number of rows, got {len(si)} and {len(sj)}")
+    return _check_poses(pose_i, n, "pose_i"), si, _check_poses(pose_j, n, "pose_j"), sj, n
+
+
+def contact_batch(pose_i, shape_i, pose_j, shape_j, *, method="intersection", tol=1e-10,
+                  max_iter=DEFAULT_MAX_ITER, fallback=True, warm=None) -> ContactResult:
+    """Narrow phase for N particle pairs.
+
+    Args:
+        pose_i, pose_j: (N, 3) float64 ``[x m, y m, theta rad]``.
+        shape_i, shape_j: (N, 4) float64 ``[A m, B m, n1, n2]`` (a single (4,) row is broadcast).
+        method: one of ``METHODS``.
+        tol: dimensionless residual tolerance (see the module docstring).
+        max_iter: iteration bound of each solve.
+        fallback: allow the fallback to the other robust method (ignored for ``"paper"``, which never
+            falls back).
+        warm: optional (N, 4) float64 warm-start array, updated in place (zeros = cold).
+
+    Returns:
+        :class:`ContactResult` ``(overlap (N,) [m], normal (N, 2), point (N, 2) [m], ok (N,) bool)``,
+        plus the attribute ``code`` (N,) int64 with the kernel codes.
+    """
+    if method not in METHOD_IDS:
+        raise ValueError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
+    if not (tol > 0.0):
+        raise ValueError(f"tol: expected a positive tolerance, got {tol!r}")
+    pi, si, pj, sj, n = _prepare(pose_i, shape_i, pose_j, shape_j)
+    if warm is None:
+        warm = np.zeros((n, 4))
+    elif not (isinstance(warm, np.ndarray) and warm.dtype == np.float64 and warm.shape == (n, 4)
+              and warm.flags.c_contiguous):
+        raise ValueError(f"warm: expected a C-contiguous ({n}, 4) float64 array")
+    mid = METHOD_IDS[method] | (0 if fallback else NO_FALLBACK)
+    code = np.zeros(n, dtype=np.int64)
+    overlap = np.zeros(n)
+    normal = np.zeros((n, 2))
+    point = np.zeros((n, 2))
+    _contact_many(pi, si, pj, sj, mid, float(tol), int(max_iter), warm, code, overlap, normal, point)
+    res = _CodedResult(overlap, normal, point, code >= 0)
+    res.code = code
+    return res
+
+
+def overlap_area_batch(pose_i, shape_i, pose_j, shape_j, *, tol=1e-12, max_iter=DEFAULT_MAX_ITER):
+    """Overlap (lens) area and chord length for N pairs (see ``_overlap_area``).
+
+    Args: as :func:`contact_batch`.
+
+    Returns:
+        ``(area (N,) [m²], chord (N,) [m], ok (N,) bool)``; area 0 where apart.
+    """
+    pi, si, pj, sj, n = _prepare(pose_i, shape_i, pose_j, shape_j)
+    code = np.zeros(n, dtype=np.int64)
+    area = np.zeros(n)
+    chord = np.zeros(n)
+    _area_many(pi, si, pj, sj, float(tol), int(max_iter), code, area, chord)
+    return area, chord, code >= 0

@@ -1,0 +1,535 @@
+"""Superellipse geometry: mass properties, support function, exact rotated AABB, bounding radius.
+
+A shape is a row ``(A, B, n1, n2)`` of a ``(N, 4) float64`` array: semi-axes ``A, B`` [m] along the
+particle's local x and y axes and exponents ``n1, n2 > 1`` (``n1 != n2`` allowed), with boundary
+
+.. math::  F(x, y) = |x/A|^{n_1} + |y/B|^{n_2} - 1 = 0
+
+in local coordinates; ``F < 0`` inside.  A pose is ``(x [m], y [m], theta [rad])``; world = c + R(theta)·local.
+
+Terms used here and in ``solver.contact`` / ``solver.walls``:
+
+- *support function* ``h(d) = max_{p in shape} d·p`` for a unit direction ``d`` (centre at the origin) and the
+  *support point* ``p(d)`` that attains it. For ``n1 == n2 = n`` both are closed form (``q = n/(n-1)``):
+  ``h = (|A d_x|^q + |B d_y|^q)^{1/q}``, ``p = (A sgn d_x (|A d_x|/h)^{q-1}, B sgn d_y (|B d_y|/h)^{q-1})``.
+  For ``n1 != n2`` the Lagrange condition reduces to one convex increasing equation in ``s = ln mu``
+  (research/superellipse-dem.md §5), solved by Newton from the right, which converges monotonically.
+- *exact AABB* half-widths ``hx = h(R^T e_x)``, ``hy = h(R^T e_y)`` of the rotated shape (the paper's
+  bounding rectangle, axis-aligned as DESIGN.md §3 asks).
+- *bounding radius*: ``max |p|`` over the boundary (exact, not a safe over-estimate).
+- *parametric form*: ``x = A sgn(cos t)|cos t|^{2/n1}``, ``y = B sgn(sin t)|sin t|^{2/n2}``.
+
+Mass properties (Dirichlet integrals, research brief §5; *not* SudoDEM2D's form, which is 4x too large):
+
+.. math::
+    \\text{area} = 4AB\\,\\Gamma(1+1/n_1)\\Gamma(1+1/n_2)/\\Gamma(1+1/n_1+1/n_2)
+
+    \\int\\!\\!\\int x^2 dA = 4A^3B\\,\\Gamma(3/n_1)\\Gamma(1/n_2)/(n_1 n_2 \\Gamma(1+3/n_1+1/n_2))
+
+and symmetrically for ``y``; the polar moment ``J = ∫∫(x²+y²) dA`` [m⁴], so ``I = rho·t·J``.
+
+Public (numpy level, vectorised over ``(N, 4)`` shapes): :func:`area`, :func:`second_moments`,
+:func:`polar_moment`, :func:`aabb_half`, :func:`support_point`, :func:`support_function`,
+:func:`bounding_radius`, :func:`implicit`, :func:`boundary_point`, :func:`check_shapes`.
+
+Kernels (``@njit``; scalar in, scalar tuple out, no allocation) for ``engine``, ``contact``, ``walls``:
+
+- ``_powabs(u, n) -> |u|^n`` (``n == 2`` avoids ``pow``)
+- ``_F_local(lx, ly, A, B, n1, n2) -> F``; ``_F(x, y, xc, yc, th, A, B, n1, n2) -> F`` (world point)
+- ``_inside(x, y, xc, yc, th, A, B, n1, n2) -> bool`` (``F < 0``)
+- ``_grad_local(lx, ly, A, B, n1, n2) -> (F, Fx, Fy)`` (local gradient)
+- ``_to_local(x, y, xc, yc, c, s) -> (lx, ly)`` with ``c, s = cos th, sin th``
+- ``_support_local(A, B, n1, n2, dx, dy) -> (px, py, h)`` for a local unit direction
+- ``_support(xc, yc, th, A, B, n1, n2, dx, dy) -> (px, py, h)``: world support point and ``h`` about the centre
+- ``_aabb_half(th, A, B, n1, n2) -> (hx, hy)``
+- ``_bounding_radius(A, B, n1, n2) -> r``
+- ``_boundary_local(t, A, B, n1, n2) -> (lx, ly)`` parametric point
+- ``_area(A, B, n1, n2)``, ``_polar_moment(A, B, n1, n2)``
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from solver._jit import CACHE, FASTMATH
+
+__all__ = [
+    "area",
+    "second_moments",
+    "polar_moment",
+    "aabb_half",
+    "support_point",
+    "support_function",
+    "bounding_radius",
+    "implicit",
+    "boundary_point",
+    "check_shapes",
+    "SUPPORT_MAX_ITER",
+    "SUPPORT_TOL",
+]
+
+#: Newton iterations allowed for the n1 != n2 support point (monotone; ~6 suffice for n <= 12).
+SUPPORT_MAX_ITER = 60
+#: Convergence tolerance on the step in s = ln(mu) of the n1 != n2 support Newton (relative error in p).
+SUPPORT_TOL = 1e-14
+#: Samples of the quarter boundary scanned before the golden-section refinement of the bounding radius.
+_RADIUS_SCAN = 128
+
+
+# ----------------------------------------------------------------------------------------------- kernels
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _powabs(u, n):
+    """|u|^n; exact square without ``pow`` for n == 2."""
+    if n == 2.0:
+        return u * u
+    au = abs(u)
+    if au == 0.0:
+        return 0.0
+    return au**n
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _to_local(x, y, xc, yc, c, s):
+    """World point -> local frame of a particle at (xc, yc) with cos/sin of its angle (c, s)."""
+    dx = x - xc
+    dy = y - yc
+    return c * dx + s * dy, -s * dx + c * dy
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _F_local(lx, ly, A, B, n1, n2):
+    """Implicit function F = |x/A|^n1 + |y/B|^n2 - 1 at a local point (negative inside)."""
+    return _powabs(lx / A, n1) + _powabs(ly / B, n2) - 1.0
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _F(x, y, xc, yc, th, A, B, n1, n2):
+    """Implicit function of a posed particle at a world point [m]."""
+    lx, ly = _to_local(x, y, xc, yc, math.cos(th), math.sin(th))
+    return _F_local(lx, ly, A, B, n1, n2)
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _inside(x, y, xc, yc, th, A, B, n1, n2):
+    """True where the world point is strictly inside the posed particle."""
+    return _F(x, y, xc, yc, th, A, B, n1, n2) < 0.0
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _grad_local(lx, ly, A, B, n1, n2):
+    """(F, dF/dx, dF/dy) at a local point."""
+    u = lx / A
+    v = ly / B
+    if n1 == 2.0:
+        fu = u * u
+        gx = 2.0 * u / A
+    else:
+        au = abs(u)
+        if au == 0.0:
+            fu = 0.0
+            gx = 0.0
+        else:
+            p = au ** (n1 - 1.0)
+            fu = p * au
+            gx = n1 * p / A * (1.0 if u > 0.0 else -1.0)
+    if n2 == 2.0:
+        fv = v * v
+        gy = 2.0 * v / B
+    else:
+        av = abs(v)
+        if av == 0.0:
+            fv = 0.0
+            gy = 0.0
+        else:
+            p = av ** (n2 - 1.0)
+            fv = p * av
+            gy = n2 * p / B * (1.0 if v > 0.0 else -1.0)
+    return fu + fv - 1.0, gx, gy
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _boundary_local(t, A, B, n1, n2):
+    """Parametric boundary point x = A sgn(cos t)|cos t|^(2/n1), y = B sgn(sin t)|sin t|^(2/n2)."""
+    c = math.cos(t)
+    s = math.sin(t)
+    if n1 == 2.0:
+        x = A * c
+    elif c == 0.0:
+        x = 0.0
+    else:
+        x = A * math.copysign(abs(c) ** (2.0 / n1), c)
+    if n2 == 2.0:
+        y = B * s
+    elif s == 0.0:
+        y = 0.0
+    else:
+        y = B * math.copysign(abs(s) ** (2.0 / n2), s)
+    return x, y
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _support_local(A, B, n1, n2, dx, dy):
+    """Support point (px, py) [m] and value h [m] of the centred shape for a local unit direction.
+
+    n1 == n2: closed form (dual norm). n1 != n2: Newton on the convex increasing
+    g(s) = exp(p1 (s + ln a)) + exp(p2 (s + ln b)) - 1, a = A|dx|/n1, b = B|dy|/n2, p_i = n_i/(n_i - 1),
+    from s0 = min(-ln a, -ln b) where g >= 0, so the iterates decrease monotonically to the root.
+    """
+    ax = abs(A * dx)
+    by = abs(B * dy)
+    if ax == 0.0:
+        py = B if dy >= 0.0 else -B
+        return 0.0, py, by
+    if by == 0.0:
+        px = A if dx >= 0.0 else -A
+        return px, 0.0, ax
+    if n1 == n2:
+        n = n1
+        if n == 2.0:
+            h = math.sqrt(ax * ax + by * by)
+            return A * A * dx / h, B * B * dy / h, h
+        q = n / (n - 1.0)
+        # scale by the larger term so the powers cannot overflow/underflow for large q
+        m = max(ax, by)
+        h = m * ((ax / m) ** q + (by / m) ** q) ** (1.0 / q)
+        px = A * math.copysign((ax / h) ** (q - 1.0), dx)
+        py = B * math.copysign((by / h) ** (q - 1.0), dy)
+        return px, py, px * dx + py * dy
+    la = math.log(ax / n1)
+    lb = math.log(by / n2)
+    p1 = n1 / (n1 - 1.0)
+    p2 = n2 / (n2 - 1.0)
+    s = min(-la, -lb)
+    for _ in range(SUPPORT_MAX_ITER):
+        e1 = math.exp(p1 * (s + la))
+        e2 = math.exp(p2 * (s + lb))
+        g = e1 + e2 - 1.0
+        ds = g / (p1 * e1 + p2 * e2)
+        s -= ds
+        if abs(ds) <= SUPPORT_TOL or g <= 0.0:
+            break
+    # |x/A| = (mu a)^(1/(n1-1)) = exp((s + la)/(n1 - 1))
+    px = A * math.copysign(math.exp((s + la) / (n1 - 1.0)), dx)
+    py = B * math.copysign(math.exp((s + lb) / (n2 - 1.0)), dy)
+    return px, py, px * dx + py * dy
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _support(xc, yc, th, A, B, n1, n2, dx, dy):
+    """World support point (px, py) [m] of a posed particle along unit world direction (dx, dy),
+    and h = (p - c)·d [m], the support value about the centre."""
+    c = math.cos(th)
+    s = math.sin(th)
+    lx, ly, h = _support_local(A, B, n1, n2, c * dx + s * dy, -s * dx + c * dy)
+    return xc + c * lx - s * ly, yc + s * lx + c * ly, h
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _aabb_half(th, A, B, n1, n2):
+    """Exact half-widths (hx, hy) [m] of the axis-aligned box of the shape rotated by th [rad]."""
+    c = math.cos(th)
+    s = math.sin(th)
+    # world e_x in the local frame is (c, -s); world e_y is (s, c)
+    hx = _support_local(A, B, n1, n2, c, -s)[2]
+    hy = _support_local(A, B, n1, n2, s, c)[2]
+    return hx, hy
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _radius2_at(t, A, B, n1, n2):
+    x, y = _boundary_local(t, A, B, n1, n2)
+    return x * x + y * y
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _bounding_radius(A, B, n1, n2):
+    """Exact circumradius max |p| [m] over the boundary about the centre.
+
+    n1, n2 <= 2: the shape lies inside its ellipse, so max(A, B). n1 == n2 = n > 2, A == B:
+    A 2^(1/2 - 1/n). Otherwise a scan of the quarter boundary plus golden-section refinement.
+    """
+    if n1 <= 2.0 and n2 <= 2.0:
+        return max(A, B)
+    if n1 == n2 and A == B:
+        return A * 2.0 ** (0.5 - 1.0 / n1)
+    half_pi = 0.5 * math.pi
+    best = max(A * A, B * B)
+    ibest = -1
+    for k in range(1, _RADIUS_SCAN):
+        r2 = _radius2_at(half_pi * k / _RADIUS_SCAN, A, B, n1, n2)
+        if r2 > best:
+            best = r2
+            ibest = k
+    if ibest > 0:
+        lo = half_pi * (ibest - 1) / _RADIUS_SCAN
+        hi = half_pi * (ibest + 1) / _RADIUS_SCAN
+        gr = 0.5 * (math.sqrt(5.0) - 1.0)
+        x1 = hi - gr * (hi - lo)
+        x2 = lo + gr * (hi - lo)
+        f1 = _radius2_at(x1, A, B, n1, n2)
+        f2 = _radius2_at(x2, A, B, n1, n2)
+        for _ in range(80):
+            if f1 > f2:
+                hi = x2
+                x2 = x1
+                f2 = f1
+                x1 = hi - gr * (hi - lo)
+                f1 = _radius2_at(x1, A, B, n1, n2)
+            else:
+                lo = x1
+                x1 = x2
+                f1 = f2
+                x2 = lo + gr * (hi - lo)
+                f2 = _radius2_at(x2, A, B, n1, n2)
+            if hi - lo < 1e-12:
+                break
+        best = max(best, f1, f2)
+    return math.sqrt(best)
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _area(A, B, n1, n2):
+    """Area [m²] of one superellipse."""
+    return 4.0 * A * B * math.exp(
+        math.lgamma(1.0 + 1.0 / n1) + math.lgamma(1.0 + 1.0 / n2) - math.lgamma(1.0 + 1.0 / n1 + 1.0 / n2)
+    )
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _polar_moment(A, B, n1, n2):
+    """Polar second moment J = ∫∫(x² + y²) dA [m⁴] of one superellipse about its centre."""
+    jx = 4.0 * A**3 * B / (n1 * n2) * math.exp(
+        math.lgamma(3.0 / n1) + math.lgamma(1.0 / n2) - math.lgamma(1.0 + 3.0 / n1 + 1.0 / n2)
+    )
+    jy = 4.0 * A * B**3 / (n1 * n2) * math.exp(
+        math.lgamma(1.0 / n1) + math.lgamma(3.0 / n2) - math.lgamma(1.0 + 1.0 / n1 + 3.0 / n2)
+    )
+    return jx + jy
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _aabb_half_many(theta, shape, out):
+    for k in range(shape.shape[0]):
+        hx, hy = _aabb_half(theta[k], shape[k, 0], shape[k, 1], shape[k, 2], shape[k, 3])
+        out[k, 0] = hx
+        out[k, 1] = hy
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _support_many(theta, shape, d, out):
+    for k in range(shape.shape[0]):
+        nrm = math.sqrt(d[k, 0] ** 2 + d[k, 1] ** 2)
+        px, py, h = _support(
+            0.0, 0.0, theta[k], shape[k, 0], shape[k, 1], shape[k, 2], shape[k, 3], d[k, 0] / nrm, d[k, 1] / nrm
+        )
+        out[k, 0] = px
+        out[k, 1] = py
+        out[k, 2] = h
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _radius_many(shape, out):
+    for k in range(shape.shape[0]):
+        out[k] = _bounding_radius(shape[k, 0], shape[k, 1], shape[k, 2], shape[k, 3])
+
+
+# ----------------------------------------------------------------------------------------------- numpy API
+def check_shapes(shape, name: str = "shape") -> np.ndarray:
+    """Validate and return shapes as a C-contiguous ``(N, 4) float64`` array.
+
+    Args:
+        shape: ``(4,)`` or ``(N, 4)`` array-like ``[A m, B m, n1, n2]``.
+        name: what to call the argument in the error message.
+
+    Raises:
+        ValueError: wrong shape, non-finite values, ``A, B <= 0`` or ``n1, n2 <= 1`` (message names the row).
+    """
+    arr = np.ascontiguousarray(np.asarray(shape, dtype=np.float64))
+    if arr.ndim == 1:
+        arr = arr.reshape(1, -1)
+    if arr.ndim != 2 or arr.shape[1] != 4:
+        raise ValueError(f"{name}: expected (N, 4) [A m, B m, n1, n2], got shape {np.shape(shape)}")
+    bad = ~np.isfinite(arr).all(axis=1) | (arr[:, 0] <= 0) | (arr[:, 1] <= 0) | (arr[:, 2] <= 1) | (arr[:, 3] <= 1)
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        raise ValueError(f"{name}[{k}] = {arr[k].tolist()}: expected A > 0, B > 0 [m] and exponents n1, n2 > 1")
+    return arr
+
+
+def _broadcast_theta(theta, n: int) -> np.ndarray:
+    th = np.asarray(theta, dtype=np.float64)
+    if th.ndim == 0:
+        th = np.full(n, float(th))
+    th = np.ascontiguousarray(th.reshape(-1))
+    if th.shape[0] != n:
+        raise ValueError(f"theta: expected a scalar or ({n},) angles [rad], got shape {np.shape(theta)}")
+    return th
+
+
+def _squeeze(x, scalar: bool):
+    return x[0] if scalar else x
+
+
+def area(shape):
+    """Area of superellipses.
+
+    Args:
+        shape: ``(N, 4)`` or ``(4,)`` float64 ``[A m, B m, n1, n2]``.
+
+    Returns:
+        ``(N,)`` float64 [m²] (a float for a single ``(4,)`` shape).
+    """
+    scalar = np.ndim(shape) == 1
+    s = check_shapes(shape)
+    out = np.array([_area_py(*row) for row in s], dtype=np.float64)
+    return _squeeze(out, scalar)
+
+
+def _area_py(A, B, n1, n2):
+    lg = math.lgamma
+    return 4.0 * A * B * math.exp(lg(1.0 + 1.0 / n1) + lg(1.0 + 1.0 / n2) - lg(1.0 + 1.0 / n1 + 1.0 / n2))
+
+
+def second_moments(shape):
+    """Second moments of area about the local axes.
+
+    Args:
+        shape: ``(N, 4)`` or ``(4,)`` float64 ``[A m, B m, n1, n2]``.
+
+    Returns:
+        ``(jxx, jyy)``: ``∫∫x² dA`` and ``∫∫y² dA``, each ``(N,)`` float64 [m⁴] (floats for one shape).
+    """
+    scalar = np.ndim(shape) == 1
+    s = check_shapes(shape)
+    lg = math.lgamma
+    jxx = np.empty(len(s))
+    jyy = np.empty(len(s))
+    for k, (A, B, n1, n2) in enumerate(s):
+        jxx[k] = 4.0 * A**3 * B / (n1 * n2) * math.exp(lg(3.0 / n1) + lg(1.0 / n2) - lg(1.0 + 3.0 / n1 + 1.0 / n2))
+        jyy[k] = 4.0 * A * B**3 / (n1 * n2) * math.exp(lg(1.0 / n1) + lg(3.0 / n2) - lg(1.0 + 1.0 / n1 + 3.0 / n2))
+    return _squeeze(jxx, scalar), _squeeze(jyy, scalar)
+
+
+def polar_moment(shape):
+    """Polar second moment of area ``J = ∫∫(x² + y²) dA`` about the centre (``I_z = rho·t·J``).
+
+    Args:
+        shape: ``(N, 4)`` or ``(4,)`` float64 ``[A m, B m, n1, n2]``.
+
+    Returns:
+        ``(N,)`` float64 [m⁴] (a float for one shape).
+    """
+    jxx, jyy = second_moments(shape)
+    return jxx + jyy
+
+
+def aabb_half(shape, theta):
+    """Exact half-widths of the axis-aligned bounding box of rotated superellipses.
+
+    Args:
+        shape: ``(N, 4)`` float64 ``[A m, B m, n1, n2]`` (or ``(4,)``).
+        theta: ``(N,)`` or scalar float64 [rad] orientation.
+
+    Returns:
+        ``(hx, hy)``: each ``(N,)`` float64 [m] (floats for one shape).
+    """
+    scalar = np.ndim(shape) == 1
+    s = check_shapes(shape)
+    th = _broadcast_theta(theta, len(s))
+    out = np.empty((len(s), 2))
+    _aabb_half_many(th, s, out)
+    return _squeeze(out[:, 0], scalar), _squeeze(out[:, 1], scalar)
+
+
+def _support_arrays(shape, theta, d):
+    scalar = np.ndim(shape) == 1
+    s = check_shapes(shape)
+    th = _broadcast_theta(theta, len(s))
+    dd = np.ascontiguousarray(np.broadcast_to(np.asarray(d, dtype=np.float64), (len(s), 2)))
+    if not (np.isfinite(dd).all() and (np.hypot(dd[:, 0], dd[:, 1]) > 0).all()):
+        raise ValueError("d: expected finite non-zero (N, 2) directions")
+    out = np.empty((len(s), 3))
+    _support_many(th, s, dd, out)
+    return out, scalar
+
+
+def support_point(shape, theta, d):
+    """Farthest boundary point of rotated superellipses along world directions.
+
+    Args:
+        shape: ``(N, 4)`` float64 ``[A m, B m, n1, n2]`` (or ``(4,)``).
+        theta: ``(N,)`` or scalar float64 [rad] orientation.
+        d: ``(N, 2)`` or ``(2,)`` float64 world direction (need not be unit).
+
+    Returns:
+        ``(N, 2)`` float64 [m] support point relative to the particle centre (``(2,)`` for one shape).
+    """
+    out, scalar = _support_arrays(shape, theta, d)
+    return _squeeze(out[:, :2], scalar)
+
+
+def support_function(shape, theta, d):
+    """Support function ``h(d) = max_p d·p`` (unit ``d``) of rotated superellipses about their centres.
+
+    Args: as :func:`support_point`.
+
+    Returns:
+        ``(N,)`` float64 [m] (a float for one shape).
+    """
+    out, scalar = _support_arrays(shape, theta, d)
+    return _squeeze(out[:, 2], scalar)
+
+
+def bounding_radius(shape):
+    """Exact circumradius (largest distance from the centre to the boundary).
+
+    Args:
+        shape: ``(N, 4)`` float64 ``[A m, B m, n1, n2]`` (or ``(4,)``).
+
+    Returns:
+        ``(N,)`` float64 [m] (a float for one shape).
+    """
+    scalar = np.ndim(shape) == 1
+    s = check_shapes(shape)
+    out = np.empty(len(s))
+    _radius_many(s, out)
+    return _squeeze(out, scalar)
+
+
+def implicit(shape, pose, pts):
+    """Implicit function ``F`` of one posed superellipse at world points (negative inside).
+
+    Args:
+        shape: ``(4,)`` float64 ``[A m, B m, n1, n2]``.
+        pose: ``(3,)`` float64 ``[x m, y m, theta rad]``.
+        pts: ``(M, 2)`` float64 [m] world points.
+
+    Returns:
+        ``(M,)`` float64 (dimensionless).
+    """
+    A, B, n1, n2 = check_shapes(shape)[0]
+    x0, y0, th = (float(v) for v in np.asarray(pose, dtype=np.float64).reshape(3))
+    p = np.asarray(pts, dtype=np.float64).reshape(-1, 2)
+    c, s = math.cos(th), math.sin(th)
+    lx = c * (p[:, 0] - x0) + s * (p[:, 1] - y0)
+    ly = -s * (p[:, 0] - x0) + c * (p[:, 1] - y0)
+    return np.abs(lx / A) ** n1 + np.abs(ly / B) ** n2 - 1.0
+
+
+def boundary_point(shape, t):
+    """Parametric boundary points in the local frame.
+
+    Args:
+        shape: ``(4,)`` float64 ``[A m, B m, n1, n2]``.
+        t: ``(M,)`` float64 parameter [rad] (not the polar angle).
+
+    Returns:
+        ``(M, 2)`` float64 [m], ``x = A sgn(cos t)|cos t|^(2/n1)``, ``y = B sgn(sin t)|sin t|^(2/n2)``.
+    """
+    A, B, n1, n2 = check_shapes(shape)[0]
+    t = np.asarray(t, dtype=np.float64).reshape(-1)
+    c, s = np.cos(t), np.sin(t)
+    return np.column_stack([A * np.sign(c) * np.abs(c) ** (2.0 / n1), B * np.sign(s) * np.abs(s) ** (2.0 / n2)])

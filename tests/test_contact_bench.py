@@ -1,0 +1,36 @@
+"""seedsim.bench_contact on a small sample: the rows it reports are complete and consistent."""
+
+import math
+
+import numpy as np
+
+from seedsim import bench_contact
+
+
+def test_bench_rows_small(tmp_path):
+    rows = bench_contact.run(tols=(1e-8,), n_pairs=64, seed=3, repeat=1, n_check=2)
+    assert [r["method"] for r in rows] == ["paper", "intersection", "mtd"]
+    keys = {"method", "tol", "ns_per_contact", "ns_per_contact_warm", "overlap_rel_err_median",
+            "overlap_rel_err_max", "normal_err_deg_max", "failures", "missed", "fallbacks", "ns_per_apart",
+            "false_contacts"}
+    for r in rows:
+        assert keys <= set(r)
+        assert r["ns_per_contact"] > 0 and r["false_contacts"] == 0
+    inter = rows[1]
+    assert inter["failures"] == 0 and inter["missed"] == 0
+    assert inter["overlap_rel_err_max"] < 1e-4 and math.isfinite(inter["ns_per_contact_warm"])
+    assert math.isnan(rows[0]["ns_per_contact_warm"])  # the paper has no warm start
+    assert "intersection" in bench_contact.format_table(rows)
+    out = bench_contact.plot(rows, tmp_path / "bench.png")
+    assert out.exists() and out.stat().st_size > 1000
+
+
+def test_make_pairs_overlap_as_requested():
+    from solver.contact import contact_batch
+
+    pi, si, pj, sj, frac = bench_contact.make_pairs(200, seed=1)
+    r = contact_batch(pi, si, pj, sj, method="mtd", tol=1e-12)
+    assert (r.overlap > 0).all()
+    # the MTD depth never exceeds the penetration along the approach direction
+    size = np.minimum(si[:, 1], sj[:, 1])
+    assert (r.overlap <= frac * size * (1 + 1e-6) + 1e-12).all()
