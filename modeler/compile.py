@@ -1,0 +1,411 @@
+"""`compile_scene(scene) -> (Model, CompileInfo)`: the only code that turns a scene into solver arrays.
+
+What it does, in order:
+    1. material index space: the seeds' materials, then the walls' (scene order), shared by seeds
+       and walls (`solver.model`);
+    2. walls: every segment / arc / elliptic arc of each part's layers, in the part's frame at
+       t = 0 (= the world frame), with its part and material index;
+    3. parts: motion knot tables (`modeler.motion`), padded to a common K by repeating the last
+       knot; rotation centre given or detected ("auto");
+    4. seeds: placed by the feeds (`modeler.feeds`), masses m = ρ·t·area and inertias I = ρ·t·J
+       from `solver.shapes`;
+    5. the (M, M) pair tables, resolving kn "auto" / "elastic" (`modeler.materials`);
+    6. sensors, domain (drawing box + margin, or the scene's box);
+    7. the time step: ``dt = "auto"`` is `solver.timestep.stable_dt` with the safety
+       ``run.dt_safety`` (default `solver.timestep.AUTO_SAFETY`, 20 steps per contact); an explicit
+       dt above the engine's limit (`solver.timestep.DT_SAFETY`) is a SceneError stating the limit.
+
+`CompileInfo` (a dict with attribute access) carries what the report and run.json need and the
+solver does not: ``cells``, ``wheel_rpm``, ``wheel_part``, ``forward_speed_kmh``, ``formats``,
+``drawing_summary``, ``scene_dict`` (resolved scene, JSON-serialisable), ``report_sensor`` (the
+sensor the report counts: ``[report] sensor``, or the only sensor, or None), plus ``dt``, ``dt_limit``,
+``kn_max``, ``part_layers``, ``feed_capacity``, ``presets``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from modeler.checks import layer_primitives
+from modeler.errors import SceneError
+from modeler.feeds import place_feeds, wall_lines
+from modeler.materials import EPS_IMPACT, G_STANDARD, auto_kn, elastic_kn
+from modeler.motion import count_cells, detect_center, motion_table, steady_rpm
+from modeler.scene import NORMAL_LAWS, Scene
+from modeler.sensors import sensor_arrays
+
+__all__ = ["compile_scene", "CompileInfo", "HERTZ_MAX_OVERLAP"]
+
+#: Overlap, as a fraction of the smaller semi-axis, at which the Hertz tangent stiffness is taken
+#: for the time-step limit (the engine's deep-overlap watchdog stops at 20 %).
+HERTZ_MAX_OVERLAP = 0.2
+
+
+class CompileInfo(dict):
+    """What the report needs but the solver does not; a dict whose keys are also attributes."""
+
+    def __getattr__(self, key):
+        try:
+            return self[key]
+        except KeyError:
+            raise AttributeError(key) from None
+
+
+def _walls(scene: Scene, mat_index: dict):
+    from solver.model import WALL_ARC, WALL_ELLIPSE_ARC, WALL_SEGMENT
+
+    kinds, params, part, mat = [], [], [], []
+    prims_by_part = {}
+    for p, (pname, pspec) in enumerate(scene.spec.parts.items()):
+        prims = []
+        for lname in scene.part_layers[pname]:
+            prims += layer_primitives(scene.drawing.layers[lname])
+        prims_by_part[pname] = prims
+        for prim in prims:
+            row = np.zeros(8)
+            name = type(prim).__name__
+            if name == "Segment":
+                kinds.append(WALL_SEGMENT)
+                row[:4] = [prim.p0[0], prim.p0[1], prim.p1[0], prim.p1[1]]
+            elif name == "Arc":
+                kinds.append(WALL_ARC)
+                row[:5] = [prim.center[0], prim.center[1], prim.radius, prim.start, prim.end]
+            elif name == "EllipticArc":
+                kinds.append(WALL_ELLIPSE_ARC)
+                row[:7] = [prim.center[0], prim.center[1], prim.major[0], prim.major[1],
+                           prim.ratio, prim.start, prim.end]
+            else:  # pragma: no cover - cadbridge only makes these three
+                raise SceneError(f"{scene.label}: parts.{pname}: unsupported primitive {name}")
+            params.append(row)
+            part.append(p)
+            mat.append(mat_index[pspec.material])
+    return (np.asarray(kinds, dtype=np.int64), np.asarray(params, dtype=np.float64).reshape(-1, 8),
+            np.asarray(part, dtype=np.int64), np.asarray(mat, dtype=np.int64), prims_by_part)
+
+
+def _bbox(prims):
+    boxes = np.array([p.bbox() for p in prims])
+    return (float(boxes[:, 0].min()), float(boxes[:, 1].min()), float(boxes[:, 2].max()),
+            float(boxes[:, 3].max()))
+
+
+def _parts(scene: Scene, prims_by_part: dict):
+    kinds, centers, tables = [], [], []
+    for pname, pspec in scene.spec.parts.items():
+        kind, t, omega, vel = motion_table(pspec.motion)
+        center = pspec.motion.center
+        if center == "auto":
+            if pspec.motion.kind == "rotate":
+                arcs = [p for p in prims_by_part[pname] if type(p).__name__ == "Arc"]
+                found = detect_center(arcs)
+                if found is None:
+                    raise SceneError(
+                        f'{scene.label}: parts.{pname}.motion.center: "auto" found no circle (a '
+                        f"CIRCLE, or arcs of one circle covering >= 180 deg) on layers "
+                        f"{', '.join(scene.part_layers[pname])}; give center = [x, y] (m)")
+                center = found[0]
+            else:
+                xmin, ymin, xmax, ymax = _bbox(prims_by_part[pname])
+                center = ((xmin + xmax) / 2, (ymin + ymax) / 2)
+        kinds.append(kind)
+        centers.append(np.asarray(center, dtype=float))
+        tables.append((t, omega, vel))
+    k = max(len(t) for t, _, _ in tables)
+    P = len(tables)
+    part_t = np.zeros((P, k))
+    part_omega = np.zeros((P, k))
+    part_vel = np.zeros((P, k, 2))
+    for p, (t, omega, vel) in enumerate(tables):
+        n = len(t)
+        part_t[p, :n], part_t[p, n:] = t, t[-1]
+        part_omega[p, :n], part_omega[p, n:] = omega, omega[-1]
+        part_vel[p, :n], part_vel[p, n:] = vel, vel[-1]
+    return (np.asarray(kinds, dtype=np.int64), np.asarray(centers).reshape(-1, 2), part_t,
+            part_omega, part_vel)
+
+
+def _methods():
+    try:
+        from solver import contact
+
+        names = getattr(contact, "METHODS", None) or getattr(contact, "METHOD_IDS", None)
+        if names:
+            return tuple(names)
+    except ImportError:
+        pass
+    from modeler.scene import DEFAULT_METHODS
+
+    return DEFAULT_METHODS
+
+
+def _pair_tables(scene: Scene, mat_names: tuple, normal_law: int):
+    """(kn, kt, restitution, friction, rolling_friction) (M, M) tables and per-pair details."""
+    M = len(mat_names)
+    idx = {n: i for i, n in enumerate(mat_names)}
+    tabs = {k: np.zeros((M, M)) for k in ("kn", "kt", "restitution", "friction",
+                                         "rolling_friction")}
+    from solver.shapes import area
+
+    # nominal mass, width and thickness of each seed material (the heaviest, narrowest, thinnest)
+    nominal = {}
+    for kind in scene.seeds.values():
+        mat = scene.materials[kind.material]
+        m = mat.density * kind.thickness * float(area(kind.shape[None, :])[0])
+        w = 2.0 * min(kind.a, kind.b)
+        prev = nominal.get(kind.material)
+        if prev is None:
+            nominal[kind.material] = (m, w, kind.thickness)
+        else:
+            nominal[kind.material] = (max(prev[0], m), min(prev[1], w), min(prev[2], kind.thickness))
+    detail = {}
+    for (a, b), pair in scene.pairs.items():
+        name = f"{a}-{b}"
+        seeds_here = [x for x in (a, b) if x in nominal]
+        if pair.kn == "auto":
+            kn = max(auto_kn(nominal[x][0], nominal[x][1], G_STANDARD) for x in seeds_here)
+            if normal_law == NORMAL_LAWS["hertz"]:
+                # equal force at the reference impact overlap: k_h delta^1.5 = kn delta
+                d_ref = EPS_IMPACT * min(nominal[x][1] for x in seeds_here)
+                kn = kn / math.sqrt(d_ref)
+            how = "auto"
+        elif pair.kn == "elastic":
+            ma, mb = scene.materials[a], scene.materials[b]
+            for m in (ma, mb):
+                if m.youngs_modulus is None or m.poisson is None:
+                    raise SceneError(
+                        f'{scene.label}: interactions."{name}".kn: "elastic" needs youngs_modulus '
+                        f'and poisson of material "{m.name}"')
+            t = min(nominal[x][2] for x in seeds_here)
+            kn = elastic_kn(ma.youngs_modulus, ma.poisson, mb.youngs_modulus, mb.poisson, t)
+            how = "elastic"
+        else:
+            kn = float(pair.kn)
+            how = "given"
+        kt = pair.kt if pair.kt is not None else pair.kt_ratio * kn
+        i, j = idx[a], idx[b]
+        for key, val in (("kn", kn), ("kt", kt), ("restitution", pair.restitution),
+                         ("friction", pair.friction), ("rolling_friction", pair.rolling_friction)):
+            tabs[key][i, j] = tabs[key][j, i] = val
+        detail[name] = {"kn": kn, "kn_rule": how, "kt": kt, "restitution": pair.restitution,
+                        "friction": pair.friction, "rolling_friction": pair.rolling_friction,
+                        "sources": dict(pair.sources)}
+    return tabs, detail
+
+
+def _drawing_summary(drawing) -> dict:
+    try:
+        from cadbridge.summary import summarize
+
+        return summarize(drawing)
+    except ImportError:
+        layers = {}
+        for name, layer in drawing.layers.items():
+            prims = layer_primitives(layer)
+            layers[name] = {"segments": len(layer.segments), "arcs": len(layer.arcs),
+                            "elliptic_arcs": len(layer.elliptic_arcs),
+                            "length": float(sum(p.length for p in prims)),
+                            "bbox": list(_bbox(prims)) if prims else None,
+                            "closed_loops": len(layer.loops)}
+        return {"units": "m", "source_units": drawing.source_units, "layers": layers,
+                "skipped": dict(drawing.skipped)}
+
+
+def _jsonable(value):
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _jsonable(value.tolist())
+    if isinstance(value, (np.floating, np.integer)):
+        return value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)
+    return value
+
+
+def compile_scene(scene: Scene):
+    """Build the solver's `Model` from a loaded scene.
+
+    Args:
+        scene: from `modeler.load_scene`.
+
+    Returns:
+        (model: `solver.model.Model`, info: `CompileInfo`).
+
+    Raises:
+        SceneError: a feed region that cannot hold its seeds, an undetectable rotation centre or cell
+            count, seeds outside the domain, an explicit dt above the stable limit, an unknown method.
+    """
+    from solver.model import Model
+    from solver.shapes import area, bounding_radius, polar_moment
+    from solver.timestep import AUTO_SAFETY, DT_SAFETY, hertz_stiffness, stable_dt
+
+    spec, label = scene.spec, scene.label
+    run = spec.run
+    methods = _methods()
+    if run.method not in methods:
+        from modeler.validate import suggest
+
+        raise SceneError(f'{label}: run.method: unknown method "{run.method}"'
+                         f"{suggest(run.method, methods)} (methods: {', '.join(methods)})")
+    normal_law = NORMAL_LAWS[run.normal_law]
+
+    kind_names = tuple(spec.seeds)
+    kind_index = {n: i for i, n in enumerate(kind_names)}
+    mat_names = []
+    for k in kind_names:
+        if scene.seeds[k].material not in mat_names:
+            mat_names.append(scene.seeds[k].material)
+    for p in spec.parts.values():
+        if p.material not in mat_names:
+            mat_names.append(p.material)
+    mat_names = tuple(mat_names)
+    mat_index = {n: i for i, n in enumerate(mat_names)}
+
+    wall_kind, wall_params, wall_part, wall_material, prims_by_part = _walls(scene, mat_index)
+    part_motion, part_center, part_t, part_omega, part_vel = _parts(scene, prims_by_part)
+
+    all_prims = [p for prims in prims_by_part.values() for p in prims]
+    placed = place_feeds(spec.feeds, scene.seeds, kind_index, scene.drawing,
+                         wall_lines(all_prims), run.seed, label, area, bounding_radius)
+    n = len(placed.kind)
+    density = np.array([scene.materials[scene.seeds[kind_names[k]].material].density
+                        for k in placed.kind])
+    material = np.array([mat_index[scene.seeds[kind_names[k]].material] for k in placed.kind],
+                        dtype=np.int64)
+    mass = density * placed.thickness * area(placed.shape)
+    inertia = density * placed.thickness * polar_moment(placed.shape)
+
+    tabs, pair_detail = _pair_tables(scene, mat_names, normal_law)
+    sensor_line, sensor_remove, sensor_names = sensor_arrays(spec.sensors, scene.drawing)
+
+    # domain
+    every = [p for layer in scene.drawing.layers.values() for p in layer_primitives(layer)]
+    if spec.domain.box is not None:
+        domain = np.array(spec.domain.box, dtype=float)
+    else:
+        margin = spec.domain.margin if spec.domain.margin is not None else 0.05
+        xmin, ymin, xmax, ymax = _bbox(every)
+        domain = np.array([xmin - margin, ymin - margin, xmax + margin, ymax + margin])
+    outside = ((placed.pos[:, 0] < domain[0]) | (placed.pos[:, 0] > domain[2])
+               | (placed.pos[:, 1] < domain[1]) | (placed.pos[:, 1] > domain[3]))
+    if np.any(outside):
+        i = int(np.argmax(outside))
+        raise SceneError(f"{label}: domain: feed seed {i} at ({placed.pos[i, 0]:.4g}, "
+                         f"{placed.pos[i, 1]:.4g}) m is outside the domain box "
+                         f"{[round(float(v), 6) for v in domain]}")
+
+    # time step
+    kn_max = float(tabs["kn"].max())
+    kn_dt = kn_max
+    if normal_law == NORMAL_LAWS["hertz"]:
+        kn_dt = hertz_stiffness(kn_max, HERTZ_MAX_OVERLAP * float(placed.shape[:, :2].min()))
+    limit = stable_dt(placed.shape, mass, inertia, kn_dt, safety=DT_SAFETY)
+    if run.dt == "auto":
+        dt = stable_dt(placed.shape, mass, inertia, kn_dt,
+                       safety=run.dt_safety if run.dt_safety is not None else AUTO_SAFETY)
+    else:
+        dt = float(run.dt)
+        if dt > limit:
+            raise SceneError(f"{label}: run.dt: {dt:.4g} s is above the stable limit {limit:.4g} s "
+                             f"for this scene (stiffest contact kn = {kn_max:.4g} N/m, lightest "
+                             f"seed {float(mass.min()):.4g} kg); use dt <= {limit:.4g} or \"auto\"")
+    if run.output_interval < dt:
+        raise SceneError(f"{label}: run.output_interval: {run.output_interval:g} s is shorter than "
+                         f"the time step {dt:.4g} s")
+
+    model = Model(
+        shape=np.ascontiguousarray(placed.shape, dtype=np.float64),
+        thickness=np.ascontiguousarray(placed.thickness, dtype=np.float64),
+        mass=np.ascontiguousarray(mass, dtype=np.float64),
+        inertia=np.ascontiguousarray(inertia, dtype=np.float64),
+        material=material,
+        kind=np.ascontiguousarray(placed.kind, dtype=np.int64),
+        pos=np.ascontiguousarray(placed.pos, dtype=np.float64),
+        theta=np.ascontiguousarray(placed.theta, dtype=np.float64),
+        vel=np.ascontiguousarray(placed.vel, dtype=np.float64),
+        omega=np.zeros(n),
+        t_birth=np.ascontiguousarray(placed.t_birth, dtype=np.float64),
+        wall_kind=wall_kind, wall_params=wall_params, wall_part=wall_part,
+        wall_material=wall_material,
+        part_motion=part_motion, part_center=np.ascontiguousarray(part_center, dtype=np.float64),
+        part_t=part_t, part_omega=part_omega, part_vel=part_vel,
+        kn=tabs["kn"], kt=tabs["kt"], restitution=tabs["restitution"], friction=tabs["friction"],
+        rolling_friction=tabs["rolling_friction"],
+        sensor_line=np.ascontiguousarray(sensor_line, dtype=np.float64),
+        sensor_remove=np.ascontiguousarray(sensor_remove, dtype=bool),
+        domain=domain,
+        gravity=np.array(run.gravity, dtype=np.float64),
+        dt=float(dt), duration=float(run.duration), output_interval=float(run.output_interval),
+        method=run.method, tol=float(run.tol), max_iter=int(run.max_iter), normal_law=normal_law,
+        threads=int(run.threads), seed=int(run.seed),
+        kind_names=kind_names, material_names=mat_names, part_names=tuple(spec.parts),
+        sensor_names=sensor_names,
+    )
+
+    # report settings
+    wheel = spec.report.wheel
+    if wheel is None:
+        rotating = [p for p, ps in spec.parts.items() if ps.motion.kind == "rotate"]
+        if len(rotating) > 1 and spec.report.cells == "auto":
+            raise SceneError(f"{label}: report.wheel: several rotating parts "
+                             f"({', '.join(rotating)}); say which one is the seed wheel")
+        wheel = rotating[0] if rotating else None
+    cells = spec.report.cells
+    if cells == "auto":
+        if wheel is None:
+            cells = None
+        else:
+            # cells repeat about the wheel's own circle (which a given centre need not be)
+            p = list(spec.parts).index(wheel)
+            arcs = [q for q in prims_by_part[wheel] if type(q).__name__ == "Arc"]
+            found = detect_center(arcs)
+            cells = count_cells(prims_by_part[wheel],
+                                found[0] if found is not None else part_center[p])
+            if cells is None:
+                raise SceneError(f'{label}: report.cells: "auto" found no repeated cell feature on '
+                                 f'part "{wheel}" (layers {", ".join(scene.part_layers[wheel])}); '
+                                 "give cells = <number of cells>")
+    wheel_rpm = steady_rpm(spec.parts[wheel].motion) if wheel is not None else None
+
+    scene_dict = scene.to_dict()
+    scene_dict["drawing"]["file"] = str(scene.drawing_path)
+    scene_dict["resolved"] = {
+        "scene_file": str(scene.path),
+        "overrides": scene.overrides,
+        "dt": dt, "dt_limit": limit, "kn_max": kn_max,
+        "materials": {m: {"density": scene.materials[m].density,
+                          "youngs_modulus": scene.materials[m].youngs_modulus,
+                          "poisson": scene.materials[m].poisson,
+                          "preset": scene.materials[m].preset,
+                          "sources": scene.materials[m].sources} for m in mat_names},
+        "seeds": {k: {"material": s.material, "shape": [s.a, s.b, s.n1, s.n2],
+                      "thickness": s.thickness, "size_cv": s.size_cv,
+                      "size_range": list(s.size_range), "preset": s.preset,
+                      "sources": s.sources} for k, s in scene.seeds.items()},
+        "interactions": pair_detail,
+        "parts": {p: {"layers": scene.part_layers[p], "center": part_center[i].tolist(),
+                      "walls": int(np.sum(wall_part == i))}
+                  for i, p in enumerate(spec.parts)},
+        "feeds": [{"seeds": int(np.sum(placed.feed == i)), "capacity": placed.capacity[i]}
+                  for i in range(len(spec.feeds))],
+        "domain": domain.tolist(),
+        "cells": cells, "wheel": wheel, "wheel_rpm": wheel_rpm,
+    }
+    report_sensor = spec.report.sensor
+    if report_sensor is None and len(sensor_names) == 1:
+        report_sensor = sensor_names[0]
+    info = CompileInfo(
+        cells=cells, wheel_rpm=wheel_rpm, wheel_part=wheel, report_sensor=report_sensor,
+        forward_speed_kmh=spec.report.forward_speed_kmh, formats=list(spec.report.formats),
+        drawing_summary=_jsonable(_drawing_summary(scene.drawing)),
+        scene_dict=_jsonable(scene_dict),
+        dt=dt, dt_limit=limit, kn_max=kn_max, part_layers=dict(scene.part_layers),
+        feed_capacity=list(placed.capacity),
+        presets=sorted({m.preset for m in scene.materials.values() if m.preset}
+                       | {s.preset for s in scene.seeds.values() if s.preset}),
+    )
+    return model, info

@@ -1,0 +1,294 @@
+"""compile_scene: walls, parts, motions, masses, pair tables, time step, sensors, domain, info.
+
+References are hand-worked formulas, dense shapely polygons, and the DXF read back with ezdxf.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import ezdxf
+import ezdxf.bbox
+import numpy as np
+import pytest
+from shapely.geometry import Polygon
+
+from modeler import SceneError, load_scene
+from modeler.compile import compile_scene
+from modeler.seeds import outline
+from solver.model import MOTION_FIXED, MOTION_ROTATE, WALL_ARC, WALL_ELLIPSE_ARC, WALL_SEGMENT
+from test_modeler_support import BASE, CENTER, R_HUB, R_RIM, CELL_DEPTH, edit, make_scene
+
+DISC = 'shape = { a = 3.0e-3, b = 3.0e-3, n = 2.0 }\nsize_cv = 0.0'
+
+
+def compiled(tmp_path, text=BASE, overrides=None, **meter):
+    return compile_scene(load_scene(make_scene(tmp_path, text, **meter), overrides))
+
+
+def polygon_moments(pts):
+    """Area and polar second moment about the origin of a closed polygon (shoelace formulas)."""
+    x, y = pts[:, 0], pts[:, 1]
+    x1, y1 = np.roll(x, -1), np.roll(y, -1)
+    cross = x * y1 - x1 * y
+    area = 0.5 * cross.sum()
+    ixx = (cross * (y * y + y * y1 + y1 * y1)).sum() / 12.0
+    iyy = (cross * (x * x + x * x1 + x1 * x1)).sum() / 12.0
+    return area, ixx + iyy
+
+
+def test_walls_match_the_drawing(tmp_path):
+    model, info = compiled(tmp_path)
+    wheel = model.part_names.index("wheel")
+    on_wheel = model.wall_part == wheel
+    # 8 cells x (rim arc, side line, bottom arc, side line) + the hub circle
+    assert np.sum(on_wheel) == 33
+    assert np.sum(model.wall_kind[on_wheel] == WALL_ARC) == 17
+    assert np.sum(model.wall_kind[on_wheel] == WALL_SEGMENT) == 16
+    radii = np.round(model.wall_params[on_wheel & (model.wall_kind == WALL_ARC), 2], 12)
+    assert sorted(set(radii)) == [R_HUB * 1e-3, (R_RIM - CELL_DEPTH) * 1e-3, R_RIM * 1e-3]
+    assert np.sum(model.wall_kind == WALL_ELLIPSE_ARC) == 1
+    ell = model.wall_params[model.wall_kind == WALL_ELLIPSE_ARC][0]
+    assert ell[:5] == pytest.approx([CENTER[0] * 1e-3, CENTER[1] * 1e-3, (R_RIM + 12) * 1e-3,
+                                     0.0, 0.8])
+    # every part has walls; every wall lies in the drawing's box (ezdxf's own extents)
+    for p in range(len(model.part_names)):
+        assert np.any(model.wall_part == p)
+    doc = ezdxf.readfile(tmp_path / "meter.dxf")
+    ext = ezdxf.bbox.extents(doc.modelspace())
+    lo, hi = np.array(ext.extmin)[:2] * 1e-3, np.array(ext.extmax)[:2] * 1e-3
+    seg = model.wall_params[model.wall_kind == WALL_SEGMENT]
+    for pts in (seg[:, 0:2], seg[:, 2:4], model.wall_params[model.wall_kind == WALL_ARC, 0:2]):
+        assert np.all(pts >= lo - 1e-9) and np.all(pts <= hi + 1e-9)
+    assert model.wall_material.tolist() == [model.material_names.index("steel")] * model.n_walls
+    # domain: the drawing's box plus the 0.05 m default margin
+    assert model.domain == pytest.approx([lo[0] - 0.05, lo[1] - 0.05, hi[0] + 0.05,
+                                          hi[1] + 0.05], abs=1e-6)
+
+
+def test_rotation_centre_is_the_largest_circle_off_origin(tmp_path):
+    # hub circle at the origin, rim (largest circle, arcs covering 280 deg) centred at CENTER
+    model, _ = compiled(tmp_path, hub_center=(0.0, 0.0))
+    wheel = model.part_names.index("wheel")
+    assert model.part_center[wheel] == pytest.approx(np.array(CENTER) * 1e-3, abs=1e-12)
+    assert model.part_motion[wheel] == MOTION_ROTATE
+    assert model.part_motion[model.part_names.index("housing")] == MOTION_FIXED
+
+
+def test_rotation_centre_needs_a_half_circle(tmp_path):
+    # HOUSING has a 160 deg arc and an elliptic arc: no circle
+    text = edit(BASE, 'layers = ["WHEEL"]', 'layers = ["WHEEL", "HOUSING"]')
+    text = edit(text, 'layers = ["HOUSING", "hopper", "BAFFLE"]', 'layers = ["hopper", "BAFFLE"]')
+    model, _ = compiled(tmp_path, text)  # the wheel's own circle is found
+    text = edit(BASE, 'layers = ["WHEEL"]', 'layers = ["HOUSING"]')
+    text = edit(text, 'layers = ["HOUSING", "hopper", "BAFFLE"]',
+                'layers = ["WHEEL", "hopper", "BAFFLE"]')
+    with pytest.raises(SceneError) as exc:
+        compiled(tmp_path, text)
+    assert str(exc.value).endswith('parts.wheel.motion.center: "auto" found no circle (a CIRCLE, '
+                                   "or arcs of one circle covering >= 180 deg) on layers HOUSING; "
+                                   "give center = [x, y] (m)")
+
+
+def test_explicit_centre(tmp_path):
+    text = edit(BASE, 'center = "auto"', "center = [0.01, -0.02]")
+    model, _ = compiled(tmp_path, text)
+    assert model.part_center[0].tolist() == [0.01, -0.02]
+
+
+@pytest.mark.parametrize("n_cells", [8, 13])
+def test_cells_auto_counts_the_pockets(tmp_path, n_cells):
+    _, info = compiled(tmp_path, n_cells=n_cells, cell_half_deg=4.0)
+    assert info.cells == n_cells
+    assert info.wheel_part == "wheel" and info.wheel_rpm == 30.0
+
+
+def test_cells_given(tmp_path):
+    _, info = compiled(tmp_path, edit(BASE, 'cells = "auto"', "cells = 24"))
+    assert info.cells == 24
+
+
+@pytest.mark.parametrize("motion,knots", [
+    ("rpm = 30.0", ([0.0], [math.pi])),
+    ('rpm = 30.0, direction = "cw"', ([0.0], [-math.pi])),
+    ("ramp = { rpm = 60.0, time = 0.25 }", ([0.0, 0.25], [0.0, 2 * math.pi])),
+    ("table = [[0.0, 0.0], [0.1, 30.0], [0.3, 15.0]]", ([0.0, 0.1, 0.3],
+                                                        [0.0, math.pi, math.pi / 2])),
+])
+def test_motion_tables(tmp_path, motion, knots):
+    model, info = compiled(tmp_path, edit(BASE, "rpm = 30.0", motion))
+    t, w = knots
+    k = len(t)
+    assert model.part_t.shape == (2, k) and model.part_omega.shape == (2, k)
+    assert model.part_t[0].tolist() == pytest.approx(t)
+    assert model.part_omega[0].tolist() == pytest.approx(w)
+    # the fixed housing is padded by repeating its single knot
+    assert model.part_t[1].tolist() == [0.0] * k and model.part_omega[1].tolist() == [0.0] * k
+    assert model.part_vel.shape == (2, k, 2)
+    assert info.wheel_rpm == pytest.approx(abs(w[-1]) * 60 / (2 * math.pi))
+
+
+def test_translating_part(tmp_path):
+    text = edit(BASE, 'layers = ["HOUSING", "hopper", "BAFFLE"]\nmaterial = "steel"',
+                'layers = ["HOUSING", "hopper", "BAFFLE"]\nmaterial = "steel"\n'
+                'motion = { kind = "translate", table = [[0.0, 0.0, 0.0], [0.2, 0.1, -0.05]] }')
+    model, _ = compiled(tmp_path, text)
+    assert model.part_motion[1] == 2
+    assert model.part_vel[1].tolist() == [[0.0, 0.0], [0.1, -0.05]]
+    assert model.part_t[1].tolist() == [0.0, 0.2]
+    assert model.part_t[0].tolist() == [0.0, 0.0]  # the wheel's one knot, padded
+
+
+def test_mass_and_inertia_from_dense_polygons(tmp_path):
+    model, _ = compiled(tmp_path)
+    assert model.shape.shape == (20, 4) and model.shape.flags.c_contiguous
+    for i in range(model.n_particles):
+        pts = outline(model.shape[i], (0.0, 0.0), 0.0, 20000)
+        area, j = polygon_moments(pts)
+        assert model.mass[i] == pytest.approx(1200.0 * model.thickness[i] * area, rel=1e-5)
+        assert model.inertia[i] == pytest.approx(1200.0 * model.thickness[i] * j, rel=1e-5)
+    assert model.material.tolist() == [model.material_names.index("soy")] * 20
+
+
+def test_auto_stiffness_by_hand(tmp_path):
+    text = edit(BASE, "shape = { a = 3.8e-3, b = 3.4e-3, n = 2.2 }\nsize_cv = 0.05",
+                "shape = { a = 3.8e-3, b = 3.4e-3, n = 2.2 }\nsize_cv = 0.0")
+    model, info = compiled(tmp_path, text)
+    area = Polygon(outline([3.8e-3, 3.4e-3, 2.2, 2.2], (0, 0), 0.0, 20000)).area
+    m = 1200.0 * 6.0e-3 * area
+    d = 2 * 3.4e-3
+    kn = max(m * (1.5 / (0.05 * d)) ** 2, 20 * m * 9.81 / (0.005 * d))
+    soy, steel = model.material_names.index("soy"), model.material_names.index("steel")
+    assert model.kn[soy, soy] == pytest.approx(kn, rel=1e-5)
+    assert model.kn[soy, steel] == model.kn[steel, soy] == pytest.approx(kn, rel=1e-5)
+    assert model.kn[steel, steel] == 0.0  # walls never touch walls
+    assert model.kt[soy, steel] == pytest.approx(2.0 / 7.0 * kn, rel=1e-5)
+    assert model.restitution[soy, steel] == 0.6 and model.friction[soy, soy] == 0.45
+    assert model.rolling_friction[steel, soy] == 0.05
+    # a 20-seed-deep pile compresses a contact by < 1 % of the seed size
+    assert 20 * m * 9.81 / kn < 0.01 * d
+    assert info.kn_max == pytest.approx(kn, rel=1e-5)
+
+
+def test_elastic_and_given_stiffness(tmp_path):
+    text = edit(BASE, "[materials.steel]\ndensity = 7850.0",
+                "[materials.steel]\ndensity = 7850.0\nyoungs_modulus = 2.0e11\npoisson = 0.3")
+    text = edit(text, "[materials.soy]\ndensity = 1200.0",
+                "[materials.soy]\ndensity = 1200.0\nyoungs_modulus = 1.0e6\npoisson = 0.25")
+    text = edit(text, "friction = 0.30\n", 'friction = 0.30\nkn = "elastic"\nkt = 100.0\n')
+    text = edit(text, "friction = 0.45\n", "friction = 0.45\nkn = 1234.0\nkt_ratio = 0.5\n")
+    model, _ = compiled(tmp_path, text)
+    soy, steel = model.material_names.index("soy"), model.material_names.index("steel")
+    e_star = 1.0 / ((1 - 0.25 ** 2) / 1.0e6 + (1 - 0.3 ** 2) / 2.0e11)
+    assert model.kn[soy, steel] == pytest.approx(math.pi / 4 * e_star * 6.0e-3, rel=1e-12)
+    assert model.kt[soy, steel] == 100.0
+    assert model.kn[soy, soy] == 1234.0 and model.kt[soy, soy] == 617.0
+
+
+def test_elastic_needs_moduli(tmp_path):
+    text = edit(BASE, "friction = 0.30\n", 'friction = 0.30\nkn = "elastic"\n')
+    with pytest.raises(SceneError, match=r'interactions."soy-steel".kn: "elastic" needs '
+                                         r'youngs_modulus and poisson of material "s'):
+        compiled(tmp_path, text)
+
+
+def test_dt_auto_and_limit_for_discs(tmp_path):
+    text = edit(BASE, "shape = { a = 3.8e-3, b = 3.4e-3, n = 2.2 }\nsize_cv = 0.05", DISC)
+    text = edit(text, "friction = 0.45\n", "friction = 0.45\nkn = 5000.0\n")
+    text = edit(text, "friction = 0.30\n", "friction = 0.30\nkn = 2000.0\n")
+    model, info = compiled(tmp_path, text)
+    m = 1200.0 * 6.0e-3 * math.pi * 3.0e-3 ** 2  # a disc: no lever arm, m_eff = m
+    limit = 0.2 * math.pi * math.sqrt(m / 2 / 5000.0)
+    assert info.dt_limit == pytest.approx(limit, rel=1e-12)
+    assert model.dt == pytest.approx(0.05 * math.pi * math.sqrt(m / 2 / 5000.0), rel=1e-12)
+    with pytest.raises(SceneError) as exc:
+        compiled(tmp_path, edit(text, 'dt = "auto"', "dt = 1e-3"))
+    msg = str(exc.value)
+    assert f"run.dt: 0.001 s is above the stable limit {limit:.4g} s for this scene " \
+           "(stiffest contact kn = 5000 N/m" in msg
+    ok, _ = compiled(tmp_path, edit(text, 'dt = "auto"', f"dt = {0.9 * limit!r}"))
+    assert ok.dt == 0.9 * limit
+    safer, _ = compiled(tmp_path, edit(text, 'dt = "auto"', 'dt = "auto"\ndt_safety = 0.1'))
+    assert safer.dt == pytest.approx(0.1 * math.pi * math.sqrt(m / 2 / 5000.0), rel=1e-12)
+
+
+def test_sensor_and_run_settings(tmp_path):
+    text = edit(BASE, "seed = 7", 'seed = 7\nmethod = "paper"\nnormal_law = "area"\n'
+                "threads = 2\nmax_iter = 30\ntol = 1e-9\ngravity = [0.0, -9.0]")
+    text = text + '\n[[sensors]]\nname = "probe"\nline = [0.0, 0.0, 0.1, 0.0]\nremove = false\n'
+    model, _ = compiled(tmp_path, text)
+    cx, cy = CENTER
+    assert model.sensor_line[0] == pytest.approx(np.array([cx - 30, cy - 90, cx + 30, cy - 90])
+                                                 * 1e-3)
+    assert model.sensor_line[1].tolist() == [0.0, 0.0, 0.1, 0.0]
+    assert model.sensor_remove.tolist() == [True, False]
+    assert model.sensor_names == ("outlet", "probe")
+    assert (model.method, model.normal_law, model.threads, model.max_iter, model.tol) == \
+        ("paper", 2, 2, 30, 1e-9)
+    assert model.gravity.tolist() == [0.0, -9.0] and model.seed == 7
+    assert (model.duration, model.output_interval) == (0.5, 0.01)
+
+
+def test_unknown_method(tmp_path):
+    with pytest.raises(SceneError, match=r'run.method: unknown method "papr"; did you mean '
+                                         r'"paper"\?'):
+        compiled(tmp_path, edit(BASE, "seed = 7", 'seed = 7\nmethod = "papr"'))
+
+
+def test_explicit_domain_must_hold_the_seeds(tmp_path):
+    model, _ = compiled(tmp_path, BASE + "\n[domain]\nbox = [-0.2, -0.2, 0.3, 0.3]\n")
+    assert model.domain.tolist() == [-0.2, -0.2, 0.3, 0.3]
+    with pytest.raises(SceneError, match=r"domain: feed seed 0 at .* is outside the domain box"):
+        compiled(tmp_path, BASE + "\n[domain]\nbox = [-0.2, -0.2, 0.05, 0.05]\n")
+
+
+def test_presets_by_name(tmp_path):
+    text = edit(BASE, '[seeds.soy]\nmaterial = "soy"\nshape = { a = 3.8e-3, b = 3.4e-3, n = 2.2 }'
+                '\nsize_cv = 0.05\nthickness = 6.0e-3', '[seeds.soy]\npreset = "soybean"')
+    text = text.replace('"soy-soy"', '"soybean-soybean"').replace('"soy-steel"', '"soybean-steel"')
+    text = edit(text, "[materials.steel]\ndensity = 7850.0\n[materials.soy]\ndensity = 1200.0\n", "")
+    scene = load_scene(make_scene(tmp_path, text))
+    assert scene.materials["steel"].density == 7850.0 and scene.materials["steel"].preset == "steel"
+    assert scene.materials["soybean"].density == 950.0
+    assert "Kibar" in scene.materials["soybean"].sources["density"]
+    kind = scene.seeds["soy"]
+    assert (kind.a, kind.b, kind.n1, kind.thickness) == (3.86e-3, 3.48e-3, 2.0, 6.0e-3)
+    model, info = compile_scene(scene)
+    assert info.presets == ["soybean", "steel"]
+    # the scene's pair table wins; without it the preset's Boac et al. values are used
+    text2 = text.split('[interactions."soybean-soybean"]')[0] + "[parts" + \
+        text.split("[parts", 1)[1]
+    scene2 = load_scene(make_scene(tmp_path, text2, name="scene2.toml"))
+    pair = scene2.pairs[("soybean", "steel")]
+    assert (pair.restitution, pair.friction, pair.rolling_friction) == (0.6, 0.30, 0.05)
+    assert "Boac" in pair.sources["friction"]
+
+
+def test_compile_info_is_json(tmp_path):
+    model, info = compiled(tmp_path, overrides={"parts.wheel.motion.rpm": 40})
+    assert model.part_omega[0, 0] == pytest.approx(40 * 2 * math.pi / 60)
+    text = json.dumps(dict(info))
+    back = json.loads(text)
+    assert back["scene_dict"]["parts"]["wheel"]["motion"]["rpm"] == 40.0
+    assert back["scene_dict"]["resolved"]["dt"] == model.dt
+    assert back["scene_dict"]["resolved"]["overrides"] == {"parts.wheel.motion.rpm": 40}
+    assert back["scene_dict"]["drawing"]["file"] == str((tmp_path / "meter.dxf").resolve())
+    assert back["forward_speed_kmh"] == 8.0 and back["formats"] == ["mp4"]
+    assert back["report_sensor"] == "outlet"
+    assert back["drawing_summary"]["layers"]["WHEEL"]["arcs"] == 17
+    assert info.part_layers == {"wheel": ["WHEEL"], "housing": ["HOUSING", "HOPPER", "BAFFLE"]}
+
+
+def test_hertz_auto_coefficient(tmp_path):
+    text = edit(BASE, "shape = { a = 3.8e-3, b = 3.4e-3, n = 2.2 }\nsize_cv = 0.05", DISC)
+    lin, _ = compiled(tmp_path, text)
+    hz, info = compiled(tmp_path, edit(text, "seed = 7", 'seed = 7\nnormal_law = "hertz"'))
+    d = 2 * 3.0e-3
+    # equal force at the reference impact overlap delta = 5 % of the width
+    assert hz.kn[0, 0] * (0.05 * d) ** 1.5 == pytest.approx(lin.kn[0, 0] * 0.05 * d, rel=1e-12)
+    assert hz.normal_law == 1
+    # the time step uses the Hertz tangent stiffness 1.5 k sqrt(delta) at 20 % of the semi-axis
+    k_tan = 1.5 * hz.kn[0, 0] * math.sqrt(0.2 * 3.0e-3)
+    m = 1200.0 * 6.0e-3 * math.pi * 3.0e-3 ** 2
+    assert info.dt_limit == pytest.approx(0.2 * math.pi * math.sqrt(m / 2 / k_tan), rel=1e-12)
