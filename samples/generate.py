@@ -712,7 +712,8 @@ def make_inner_cell_meter(
         guard_thickness: radial thickness of the guard ring [mm].
         window_start: polar angle where the fill window begins, at the guard's nose [deg].
         window_end: polar angle where the fill window ends [deg] (window_start < window_end).
-        nose_length: tangential length of the guard's elliptic nose into the window [mm].
+        nose_length: tangential length of the guard's scraper nose into the window [mm]; its tip
+            lies at the guard's outer radius (>= guard_thickness).
         outlet_width: width of the casing's opening at the bottom [mm].
         chute_length: length of the outlet chute [mm].
         chute_taper: how much each chute wall moves inwards over its length [mm].
@@ -742,8 +743,8 @@ def make_inner_cell_meter(
     _require(180.0 < window_start < window_end < 265.0, fn, "window_start/window_end",
              (window_start, window_end), "180 < window_start < window_end < 265 degrees "
              "(the lower left quarter, before the outlet at the bottom)")
-    _require(nose_length > 0.5 * guard_thickness, fn, "nose_length", nose_length,
-             f"> guard_thickness / 2 = {0.5 * guard_thickness:.3g} mm")
+    _require(nose_length >= guard_thickness, fn, "nose_length", nose_length,
+             f">= guard_thickness = {guard_thickness:.3g} mm")
     _require(0 <= chute_taper < 0.5 * outlet_width - 0.5 * cell_width, fn, "chute_taper",
              chute_taper, f"in [0, {0.5 * (outlet_width - cell_width):.3g}) mm")
     rc = r_out + housing_clearance
@@ -784,13 +785,18 @@ def make_inner_cell_meter(
                         (p_in0, _bulge(p_in0, p_out0, r_gm * _e(a0), cap_via)),
                         (p_out0, _bulge(p_out0, p_out1, origin, r_go * _e(mid))),
                         (p_out1, 0.0)], closed=False, layer="HOPPER")
-    # the nose: half an ellipse from the outer to the inner end at window_start, pointing
-    # tangentially into the window (against the rim's motion)
-    nose_c = r_gm * _e(a1)
-    major = nose_length * _e(a1 + 90.0)
-    msp.add_ellipse((float(nose_c[0]), float(nose_c[1]), 0.0),
+    # the nose: a scraper whose tip lies at the guard's OUTER radius (next to the rim) and whose
+    # quarter-elliptic face slopes back to the inner corner. A seed protruding from a passing slot
+    # meets a face whose normal points into the chamber, so it is wiped inwards, off the rim; a
+    # nose pointed at mid-thickness would push it outwards into the slot and lock it there.
+    e_t = _e(a1 + 90.0)                                 # into the window, against the rim's motion
+    tip = p_out1 + nose_length * e_t
+    msp.add_line((float(p_out1[0]), float(p_out1[1]), 0.0), (float(tip[0]), float(tip[1]), 0.0),
+                 dxfattribs={"layer": "HOPPER"})
+    major = nose_length * e_t                           # point(t) = C + L cos t e_t - T sin t e_r
+    msp.add_ellipse((float(p_out1[0]), float(p_out1[1]), 0.0),
                     major_axis=(float(major[0]), float(major[1]), 0.0),
-                    ratio=0.5 * guard_thickness / nose_length, start_param=1.5 * math.pi,
+                    ratio=guard_thickness / nose_length, start_param=0.0,
                     end_param=0.5 * math.pi, dxfattribs={"layer": "HOPPER"})
 
     # HOUSING: casing halves (right half drawn, left half mirrored) with the SPLINE chute wall
