@@ -1,0 +1,270 @@
+"""End to end through the `seedsim` command: inspect, run, report, export, compare, sweep, resume.
+
+Scenes here are small versions of the samples (a few seeds, a few milliseconds) so the whole file
+runs in well under a minute once Numba's cache is warm. The sweep runs on real local processes and
+on a real Dask cluster (a LocalCluster on this machine); nothing is mocked.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SAMPLES = ROOT / "samples"
+SAMPLE_SCENES = sorted(p for p in SAMPLES.glob("*.toml") if not p.name.endswith(".sweep.toml"))
+SAMPLE_SWEEPS = sorted(SAMPLES.glob("*.sweep.toml"))
+
+
+def seedsim(*args, cwd=None, timeout=900, env_extra=None):
+    env = dict(os.environ, MPLBACKEND="Agg")
+    env.update(env_extra or {})
+    return subprocess.run([sys.executable, "-m", "seedsim.cli", *map(str, args)], cwd=cwd,
+                          capture_output=True, text=True, timeout=timeout, env=env)
+
+
+def tiny_scene(tmp_path: Path, *, count=12, duration=0.02, rpm=30.0, name="tiny") -> Path:
+    """The outer-cell sample meter with a handful of seeds and a short duration."""
+    text = f"""
+[drawing]
+file = "{(SAMPLES / 'outer_cell_wheel_a.dxf').as_posix()}"
+
+[parts.wheel]
+layers = ["WHEEL"]
+material = "steel"
+motion = {{ kind = "rotate", center = "auto", rpm = {rpm}, direction = "cw" }}
+
+[parts.casing]
+layers = ["HOUSING", "HOPPER", "BRUSH"]
+material = "steel"
+
+[seeds.soybean]
+preset = "soybean"
+
+[[feeds]]
+seeds = "soybean"
+region = "FILL"
+count = {count}
+
+[[sensors]]
+name = "outlet"
+layer = "SENSOR"
+remove = true
+
+[run]
+duration = {duration}
+dt = "auto"
+output_interval = 0.002
+seed = 4
+
+[report]
+forward_speed_kmh = 8.0
+cells = "auto"
+formats = ["gif"]
+"""
+    path = tmp_path / f"{name}.toml"
+    path.write_text(text)
+    return path
+
+
+# ------------------------------------------------------------------------------------- inspect
+@pytest.mark.parametrize("dxf", sorted(SAMPLES.glob("*.dxf")), ids=lambda p: p.name)
+def test_inspect_json_matches_the_library_summary(dxf, tmp_path):
+    import cadbridge
+    from cadbridge.summary import summarize
+
+    png = tmp_path / "d.png"
+    r = seedsim("inspect", dxf, "--json", "--png", png)
+    assert r.returncode == 0, r.stderr
+    got = json.loads(r.stdout)
+    want = summarize(cadbridge.load(dxf))
+    assert got == json.loads(json.dumps(want))
+    assert got["units"] == "m" and got["source_units"] == "mm"
+    assert {"WHEEL", "HOUSING", "HOPPER", "FILL", "SENSOR"} <= set(got["layers"])
+    assert got["layers"]["FILL"]["closed_loops"] == 1
+    assert png.stat().st_size > 10_000 and png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_inspect_table_and_unitless_refusal(tmp_path):
+    import ezdxf
+
+    doc = ezdxf.new()
+    doc.header["$INSUNITS"] = 0
+    doc.modelspace().add_line((0, 0), (10, 0), dxfattribs={"layer": "WALL"})
+    f = tmp_path / "nounits.dxf"
+    doc.saveas(f)
+    r = seedsim("inspect", f)
+    assert r.returncode == 2 and "units" in r.stderr and str(f.name) in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+    r = seedsim("inspect", f, "--units", "mm")
+    assert r.returncode == 0, r.stderr
+    assert "WALL" in r.stdout
+
+
+# ---------------------------------------------------------------------------------------- run
+@pytest.mark.parametrize("scene", SAMPLE_SCENES, ids=lambda p: p.name)
+def test_every_sample_scene_runs_a_few_steps(scene):
+    r = seedsim("run", scene, "--max-steps", 2, "--no-output", "--no-report", "-q")
+    assert r.returncode == 0, r.stderr
+
+
+@pytest.mark.parametrize("sweep", SAMPLE_SWEEPS, ids=lambda p: p.name)
+def test_every_sample_sweep_runs_a_few_steps(sweep, tmp_path):
+    r = seedsim("sweep", sweep, "-o", tmp_path / "sw", "--max-steps", 2, "--no-report", "-q")
+    assert r.returncode == 0, r.stdout + r.stderr
+    results = json.loads((tmp_path / "sw" / "sweep_results.json").read_text())
+    assert len(results) >= 2 and all(v["status"] == "finished" for v in results)
+
+
+def test_run_report_export_compare(tmp_path):
+    scene = tiny_scene(tmp_path)
+    out = tmp_path / "run"
+    r = seedsim("run", scene, "-o", out, "-q")
+    assert r.returncode == 0, r.stderr
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["status"] == "finished"
+    for f in ("trajectory.h5", "events.csv", "stats.json", "report.html", "animation.gif"):
+        assert (out / f).exists(), f
+
+    import h5py
+
+    with h5py.File(out / "trajectory.h5", "r") as h5:
+        t = h5["t"][:]
+        alive = h5["alive"][:]
+        assert t[0] == 0.0 and t[-1] == pytest.approx(0.02, abs=1e-4)
+        assert h5["x"].shape == alive.shape == (len(t), 12)
+    # conservation: fed = alive + removed at a sensor + left the domain
+    c = meta["counters"]
+    assert c["born"] == 12 == alive[-1].sum() + c["removed_sensor"] + c["left_domain"]
+
+    # an existing directory is never overwritten silently
+    r = seedsim("run", scene, "-o", out, "-q")
+    assert r.returncode == 2 and "exists" in r.stderr
+
+    # the report is rebuilt from the directory alone
+    (out / "report.html").unlink()
+    r = seedsim("report", out, "--formats", "gif", "--fps", 10, "--size", "320x240")
+    assert r.returncode == 0, r.stderr
+    html = (out / "report.html").read_text()
+    assert "http://" not in html and "https://" not in html
+
+    r = seedsim("export", out, "--vtk", "--csv", "-o", tmp_path / "exp")
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "exp" / "seeds.csv").exists()
+    assert list((tmp_path / "exp").rglob("*.pvd"))
+
+    scene2 = tiny_scene(tmp_path, rpm=45.0, name="tiny45")
+    out2 = tmp_path / "run45"
+    assert seedsim("run", scene2, "-o", out2, "-q", "--no-report").returncode == 0
+    r = seedsim("compare", out, out2, "-o", tmp_path / "cmp")
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "cmp" / "comparison.html").exists()
+
+
+def test_bad_scene_value_is_one_line(tmp_path):
+    scene = tiny_scene(tmp_path)
+    text = scene.read_text().replace("rpm = 30.0", 'rpm = "fast"')
+    scene.write_text(text)
+    r = seedsim("run", scene, "-q", "--no-output")
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "parts.wheel.motion.rpm" in lines[0] and scene.name in lines[0]
+
+
+def _final_state(run_dir: Path):
+    import h5py
+
+    with h5py.File(run_dir / "trajectory.h5", "r") as h5:
+        return {k: h5[k][-1] for k in ("x", "y", "theta", "vx", "vy", "omega", "alive")}, h5["t"][:]
+
+
+def test_interrupt_and_resume_give_the_uninterrupted_result(tmp_path):
+    scene = tiny_scene(tmp_path, count=20, duration=0.15)
+    ref = tmp_path / "ref"
+    assert seedsim("run", scene, "-o", ref, "-q", "--no-report").returncode == 0
+
+    out = tmp_path / "cut"
+    env = dict(os.environ, MPLBACKEND="Agg")
+    proc = subprocess.Popen([sys.executable, "-m", "seedsim.cli", "run", str(scene), "-o", str(out),
+                             "-q", "--no-report"], env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    # wait until a few frames are on disk, then interrupt as Ctrl-C would
+    deadline = time.time() + 300
+    while time.time() < deadline:
+        if (out / "checkpoint.npz").exists() and (out / "trajectory.h5").stat().st_size > 40_000:
+            break
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=300)
+    meta = json.loads((out / "run.json").read_text())
+    if meta["status"] == "finished":
+        pytest.skip("the run finished before the interrupt arrived (machine too fast)")
+    assert proc.returncode == 130, err
+    assert meta["status"] == "interrupted"
+    _, t_cut = _final_state(out)          # readable, and shorter than the full run
+    assert t_cut[-1] < 0.15
+
+    r = seedsim("run", "--resume", out, "-q", "--no-report")
+    assert r.returncode == 0, r.stderr
+    assert json.loads((out / "run.json").read_text())["status"] == "finished"
+    a, ta = _final_state(ref)
+    b, tb = _final_state(out)
+    np.testing.assert_array_equal(ta, tb)
+    for k in a:
+        np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+
+
+# -------------------------------------------------------------------------------------- sweep
+def _sweep_file(tmp_path: Path) -> Path:
+    scene = tiny_scene(tmp_path, count=8, duration=0.01)
+    sw = tmp_path / "rpm.sweep.toml"
+    sw.write_text(f"""
+[sweep]
+base = "{scene.name}"
+
+[sweep.grid]
+"parts.wheel.motion.rpm" = [20.0, 40.0]
+
+[[variants]]
+name = "bad"
+set = {{ "run.dt" = 1.0 }}
+""")
+    return sw
+
+
+def test_sweep_local_processes_skip_finished_and_report_failures(tmp_path):
+    sw = _sweep_file(tmp_path)
+    out = tmp_path / "sw"
+    r = seedsim("sweep", sw, "-o", out, "-j", 2, "--no-report")
+    assert r.returncode == 1, r.stdout + r.stderr          # one variant fails ...
+    results = {v["name"]: v for v in json.loads((out / "sweep_results.json").read_text())}
+    assert results["bad"]["status"] == "failed" and "dt" in results["bad"]["message"]
+    good = [k for k in results if k != "bad"]
+    assert len(good) == 2 and all(results[k]["status"] == "finished" for k in good)  # ... alone
+    assert (out / "comparison" / "comparison.html").exists()
+    # finished variants are not rerun
+    r = seedsim("sweep", sw, "-o", out, "-j", 2, "--no-report")
+    results = {v["name"]: v for v in json.loads((out / "sweep_results.json").read_text())}
+    assert all("not rerun" in results[k]["message"] for k in good)
+
+
+def test_sweep_on_a_dask_cluster(tmp_path):
+    from dask.distributed import LocalCluster
+
+    sw = _sweep_file(tmp_path)
+    out = tmp_path / "swd"
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster:
+        r = seedsim("sweep", sw, "-o", out, "--scheduler", cluster.scheduler_address,
+                    "--no-report", env_extra={"NUMBA_NUM_THREADS": "1"})
+    results = {v["name"]: v for v in json.loads((out / "sweep_results.json").read_text())}
+    assert results["bad"]["status"] == "failed"
+    assert sum(v["status"] == "finished" for v in results.values()) == 2, r.stdout + r.stderr
