@@ -23,11 +23,15 @@ Methods (``METHODS``, ids in ``METHOD_IDS``):
 - ``"intersection"`` (1): the same geometry solved robustly. i's boundary is walked in a smooth
   two-chart parameter ``tau`` (below). Seed: i's support point towards c_j, after a separating-axis test
   along the centre line (``h_i(u) + h_j(-u) < |c_j - c_i|``: apart, two support evaluations); if it is
-  not inside j, ``f(tau) = F_j(x_i(tau))`` is minimised along i's boundary from there (secant steps on
+  not inside j, i's support point along j's inward gradient there (one step of the common-normal fixed
+  point, ``NORMAL_SEED_ITERS``) replaces it when F_j is lower; if that is still not inside j,
+  ``f(tau) = F_j(x_i(tau))`` is minimised along i's boundary from there (secant steps on
   f', then Illinois) until a point inside j appears (``_descend``). From the seed each crossing is
   found by walking out (``_exit_root``): a first step from the quadratic model of f (f'' by one forward
   difference), then Newton kept inside the [inside, outside] bracket, to ``|f| <= tol`` plus one free
-  Newton polish (or a Newton step below ``1e-2·sqrt(tol)``, whose remaining error is ~step²). C and D:
+  Newton polish (or a Newton step below ``1e-2·sqrt(tol)``, whose remaining error is ~step²); the world
+  points A, B are the last evaluated points moved along their tangents by that final step (no further
+  chart evaluation; the error, ~|x''|·step², is of the order of the root's own). C and D:
   safeguarded Newton along the bisector from the sagitta of i's arc. Warm start: ``warm[0], warm[1]`` =
   previous ``tau_A, tau_B``; Newton on ``f`` from each (the paper's 2×2 Newton on (F_i, F_j) restricted
   to i's boundary, where F_i = 0 holds identically), accepted only if both converge within
@@ -46,7 +50,7 @@ Methods (``METHODS``, ids in ``METHOD_IDS``):
   minimum is a sharp kink at flat faces), until the bracket or ``|g'|`` meets ``tol``. Warm: bracket
   ``warm[3] ± WARM_DPHI`` if ``g'`` changes sign there. Fallback: the intersection method (code 2).
   Measured (``seedsim.bench_contact``): robust but 2–4× slower than ``intersection`` here, because each
-  evaluation needs two support points (5 ``pow`` each for n1 == n2, a Newton for n1 != n2) against one
+  evaluation needs two support points (2 ``pow`` each for n1 == n2, a Newton for n1 != n2) against one
   chart point and one F (4 ``pow``) for the walk, and the cold scan alone is 16 evaluations.
 
 Cheap rejection before any iteration: bounding circles (``max(A, B)`` for n <= 2, else ``sqrt(A²+B²)``),
@@ -55,7 +59,10 @@ the enclosing shape with both exponents ``max(n1, n2)`` (exact when n1 == n2; av
 when n1 != n2). A pair with warm data (in contact at the last step) skips the box test.
 
 Fast paths: disc–disc (A == B, n1 == n2 == 2 on both) is analytic in every method except ``paper``;
-exponents equal to 2 never call ``pow`` (``solver.shapes._powabs``).
+exponents equal to 2 never call ``pow``, and integer, half- and quarter-integer exponents (n, n - 1, 1/n)
+use repeated squaring and square roots (``solver.shapes._powabs`` / ``_pow_pos``; tests/test_fastpaths.py
+checks them against the ``pow`` path). The n1 == n2 support point costs two ``pow`` (none for
+quarter-integer n/(n-1)).
 
 Two-chart boundary parameter ``tau`` in [0, 4) (one unit per quadrant, CCW from (A, 0)): in the first
 quadrant, for ``r = tau in [0, 1/2]`` ``y = B·eta, eta = 2 r 2^(-1/n2)``, ``x = A (1 - eta^n2)^(1/n1)``; for
@@ -88,7 +95,16 @@ import numpy as np
 from numba import njit
 
 from solver._jit import CACHE, FASTMATH
-from solver.shapes import _aabb_half, _grad_local, _powabs, _support, _support_local, _to_local, check_shapes
+from solver.shapes import (
+    _aabb_half,
+    _grad_local,
+    _pow_pos,
+    _powabs,
+    _support,
+    _support_local,
+    _to_local,
+    check_shapes,
+)
 
 __all__ = [
     "METHODS",
@@ -118,6 +134,8 @@ PAPER_HALVINGS = 30
 N_SCAN = 16
 #: damped support fixed-point iterations for the intersection seed
 SEED_ITERS = 24
+#: support points of i along j's inward normal tried before the descent (seed refinement)
+NORMAL_SEED_ITERS = 1
 #: two roots closer than this fraction of the smaller size are "the same root"
 SAME_ROOT = 1e-7
 
@@ -157,7 +175,7 @@ def _chart_q0(r, A, B, n1, n2, k1, k2):
         eta = 2.0 * r * k2
         w = _powabs(eta, n2)
         om = 1.0 - w
-        g = math.sqrt(om) if n1 == 2.0 else om ** (1.0 / n1)
+        g = math.sqrt(om) if n1 == 2.0 else _pow_pos(om, 1.0 / n1)
         dxde = 0.0
         if eta > 0.0:
             dxde = -A * g / om * (n2 / n1) * (w / eta)
@@ -165,7 +183,7 @@ def _chart_q0(r, A, B, n1, n2, k1, k2):
     xi = 2.0 * (1.0 - r) * k1
     w = _powabs(xi, n1)
     om = 1.0 - w
-    g = math.sqrt(om) if n2 == 2.0 else om ** (1.0 / n2)
+    g = math.sqrt(om) if n2 == 2.0 else _pow_pos(om, 1.0 / n2)
     dydx = 0.0
     if xi > 0.0:
         dydx = -B * g / om * (n1 / n2) * (w / xi)
@@ -236,6 +254,25 @@ def _cross_eval(tau, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj,
     wdy = si * dlx + ci * dly
     F, Gx, Gy = _world_grad(wx, wy, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
     return F, Gx * wdx + Gy * wdy, wx, wy
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _cross_eval_t(tau, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j):
+    """As ``_cross_eval``, plus the world tangent d(wx, wy)/dtau: (f, df, wx, wy, wdx, wdy)."""
+    lx, ly, dlx, dly = _chart(tau, Ai, Bi, n1i, n2i, k1i, k2i)
+    wx = xi + ci * lx - si * ly
+    wy = yi + si * lx + ci * ly
+    wdx = ci * dlx - si * dly
+    wdy = si * dlx + ci * dly
+    F, Gx, Gy = _world_grad(wx, wy, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+    return F, Gx * wdx + Gy * wdy, wx, wy, wdx, wdy
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _chart_world(tau, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i):
+    """World point of i's boundary at chart parameter tau."""
+    lx, ly, _, _ = _chart(tau, Ai, Bi, n1i, n2i, k1i, k2i)
+    return xi + ci * lx - si * ly, yi + si * lx + ci * ly
 
 
 # ------------------------------------------------------------------------------------- 1-D solvers
@@ -370,6 +407,22 @@ def _intersection_seed(alpha, check_axis, xi, yi, thi, ci, si, Ai, Bi, n1i, n2i,
         hj = _support(xj, yj, thj, Aj, Bj, n1j, n2j, -ux, -uy)[2]
         if h + hj < (xj - xi) * ux + (yj - yi) * uy:
             return 0.0, 0.0, 0.0, 0
+    # outside j: i's support point along j's inward gradient direction there is usually far closer to
+    # i's deepest point into j (the common-normal fixed point); keep it while F_j decreases
+    for _ in range(NORMAL_SEED_ITERS):
+        if F < 0.0:
+            break
+        gn = math.sqrt(Gx * Gx + Gy * Gy)
+        if gn == 0.0:
+            break
+        ux = -Gx / gn
+        uy = -Gy / gn
+        lx2, ly2, _ = _support_local(Ai, Bi, n1i, n2i, ci * ux + si * uy, -si * ux + ci * uy)
+        F2, Gx2, Gy2 = _world_grad(xi + ci * lx2 - si * ly2, yi + si * lx2 + ci * ly2, xj, yj, cj, sj,
+                                   Aj, Bj, n1j, n2j)
+        if not (F2 < F):
+            break
+        F, Gx, Gy, lx, ly = F2, Gx2, Gy2, lx2, ly2
     if F < 0.0:
         t = _chart_inv(lx, ly, Ai, Bi, n1i, n2i, k1i, k2i)
         f, df, _, _ = _cross_eval(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
@@ -477,7 +530,9 @@ def _exit_root(t0, f0, df0, direction, first, xi, yi, ci, si, Ai, Bi, n1i, n2i, 
     steps from 0.05), steps clamped to half a
     chart unit; once a point outside j is seen the root is kept in the bracket [last inside, first
     outside] and a step leaving it is replaced by bisection. Stops at |f| <= tol plus one free Newton
-    polish. Returns (tau, ok).
+    polish. Returns (tau, ok, px, py): the world point of the root is the last evaluated point moved
+    along its tangent by the final (unevaluated) step, error ~ |x''|·step², the order of the root's own
+    remaining error, instead of a further chart evaluation.
     """
     x = t0
     f = f0
@@ -487,13 +542,22 @@ def _exit_root(t0, f0, df0, direction, first, xi, yi, ci, si, Ai, Bi, n1i, n2i, 
     have_hi = False
     step = 0.05
     small = 1e-2 * math.sqrt(tol)
+    have_pt = False  # (wx, wy, wdx, wdy): point and tangent at x, once x has been evaluated here
+    wx = 0.0
+    wy = 0.0
+    wdx = 0.0
+    wdy = 0.0
     for it in range(max_iter + 40):
         if it == 0 and first > 0.0:
             xn = x + direction * first  # the caller's quadratic-model prediction
         elif direction * df > 0.0:
             xn = x - f / df
             if abs(xn - x) <= small and (not have_hi or min(lo, hi) <= xn <= max(lo, hi)):
-                return xn, True  # quadratic convergence: the remaining error is ~K·step² << tol
+                # quadratic convergence: the remaining error is ~K·step² << tol
+                if have_pt:
+                    return xn, True, wx + wdx * (xn - x), wy + wdy * (xn - x)
+                px, py = _chart_world(xn, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i)
+                return xn, True, px, py
         else:
             xn = x + direction * step
             step = min(2.0 * step, 1.0)
@@ -506,25 +570,28 @@ def _exit_root(t0, f0, df0, direction, first, xi, yi, ci, si, Ai, Bi, n1i, n2i, 
             elif direction * (xn - x) <= 0.0:
                 xn = x + direction * step
             if direction * (xn - t0) >= 4.0:
-                return x, False
-        fn, dfn, _, _ = _cross_eval(xn, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+                return x, False, 0.0, 0.0
+        fn, dfn, wx, wy, wdx, wdy = _cross_eval_t(xn, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+                                                  xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+        have_pt = True
         if abs(fn) <= tol:
             if dfn != 0.0:
                 xp = xn - fn / dfn
                 if abs(xp - xn) <= abs(hi - lo) or not have_hi:
-                    return xp, True
-            return xn, True
+                    return xp, True, wx + wdx * (xp - xn), wy + wdy * (xp - xn)
+            return xn, True, wx, wy
         if fn < 0.0:
             lo = xn
         else:
             hi = xn
             have_hi = True
         if have_hi and abs(hi - lo) <= 1e-15 * (1.0 + abs(lo)):
-            return 0.5 * (lo + hi), True
+            xm = 0.5 * (lo + hi)
+            return xm, True, wx + wdx * (xm - xn), wy + wdy * (xm - xn)
         x = xn
         f = fn
         df = dfn
-    return x, False
+    return x, False, 0.0, 0.0
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
@@ -545,38 +612,41 @@ def _crossings_from_seed(t0, f0, df0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i
         disc = math.sqrt(df0 * df0 - 2.0 * c2 * f0)
         first_b = (-df0 + disc) / c2
         first_a = (df0 + disc) / c2
-    ta, ok1 = _exit_root(t0, f0, df0, -1.0, first_a, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+    ta, ok1, ax, ay = _exit_root(t0, f0, df0, -1.0, first_a, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
                          xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
     if not ok1:
-        return 0.0, 0.0, False
-    tb, ok2 = _exit_root(t0, f0, df0, 1.0, first_b, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+        return 0.0, 0.0, False, 0.0, 0.0, 0.0, 0.0
+    tb, ok2, bx, by = _exit_root(t0, f0, df0, 1.0, first_b, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
                          xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
     if not ok2 or not (ta < t0 < tb) or tb - ta >= 4.0:
-        return 0.0, 0.0, False
-    return ta, tb, True
+        return 0.0, 0.0, False, 0.0, 0.0, 0.0, 0.0
+    return ta, tb, True, ax, ay, bx, by
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
 def _warm_root(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol):
-    """Plain Newton on f(tau) from a previous root. Returns (tau, df, ok)."""
+    """Plain Newton on f(tau) from a previous root. Returns (tau, df, ok, px, py), (px, py) the world
+    point of the root (the last evaluated point moved along its tangent by the final step)."""
     t0 = t
     small = 1e-3 * math.sqrt(tol)
     for _ in range(WARM_ITERS):
-        f, df, _, _ = _cross_eval(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+        f, df, wx, wy, wdx, wdy = _cross_eval_t(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+                                                xj, yj, cj, sj, Aj, Bj, n1j, n2j)
         if abs(f) <= tol:
             if df != 0.0:
-                return t - f / df, df, True  # free Newton polish
-            return t, df, True
+                stp = f / df  # free Newton polish
+                return t - stp, df, True, wx - wdx * stp, wy - wdy * stp
+            return t, df, True, wx, wy
         if df == 0.0:
-            return t, df, False
+            return t, df, False, 0.0, 0.0
         step = f / df
         t = t - step
         if abs(t - t0) > 0.25:
-            return t, df, False
+            return t, df, False, 0.0, 0.0
         if abs(step) <= small:
             # quadratic convergence: the error after this step is ~K·step² << tol, no need to evaluate
-            return t, df, True
-    return t, 0.0, False
+            return t, df, True, wx - wdx * step, wy - wdy * step
+    return t, 0.0, False, 0.0, 0.0
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
@@ -595,12 +665,16 @@ def _intersection(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, 
     tb = 0.0
     gx = 0.0
     gy = 0.0
+    ax = 0.0
+    ay = 0.0
+    bx = 0.0
+    by = 0.0
     if (int(warm[2]) & 1) != 0 and math.isnan(seed_alpha):
-        ta, dfa, oka = _warm_root(warm[0], xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
-                                  xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol)
+        ta, dfa, oka, ax, ay = _warm_root(warm[0], xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+                                          xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol)
         if oka and dfa < 0.0:
-            tb, dfb, okb = _warm_root(warm[1], xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
-                                      xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol)
+            tb, dfb, okb, bx, by = _warm_root(warm[1], xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+                                              xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol)
             if okb and dfb > 0.0:
                 # unwrap tb after ta and check the arc between them is inside j
                 while tb <= ta:
@@ -618,17 +692,14 @@ def _intersection(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, 
         if status != 1:
             warm[2] = float(int(warm[2]) & 2)
             return status, 0.0, 0.0, 0.0, 0.0, 0.0
-        ta, tb, ok = _crossings_from_seed(t0, f0, df0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
-                                          xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
+        ta, tb, ok, ax, ay, bx, by = _crossings_from_seed(t0, f0, df0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+                                                          xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
         if not ok:
             warm[2] = float(int(warm[2]) & 2)
             return -1, 0.0, 0.0, 0.0, 0.0, 0.0
         _, _, gx, gy = _cross_eval(0.5 * (ta + tb), xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
                                    xj, yj, cj, sj, Aj, Bj, n1j, n2j)
-    lax, lay, _, _ = _chart(ta, Ai, Bi, n1i, n2i, k1i, k2i)
-    lbx, lby, _, _ = _chart(tb, Ai, Bi, n1i, n2i, k1i, k2i)
-    res = _chord_finish(xi + ci * lax - si * lay, yi + si * lax + ci * lay,
-                        xi + ci * lbx - si * lby, yi + si * lbx + ci * lby, gx, gy, True,
+    res = _chord_finish(ax, ay, bx, by, gx, gy, True,
                         xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
     if res[0] == 1:
         f4 = math.floor(ta / 4.0) * 4.0
@@ -996,8 +1067,8 @@ def _overlap_area(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, 
                                                  xj, yj, thj, cj, sj, Aj, Bj, n1j, n2j)
         if status != 1:
             return -1, 0.0, 0.0
-    ta, tb, ok = _crossings_from_seed(t0, f0, df0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
-                                      xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
+    ta, tb, ok, _, _, _, _ = _crossings_from_seed(t0, f0, df0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+                                                  xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
     if not ok:
         return -1, 0.0, 0.0
     lax, lay, _, _ = _chart(ta, Ai, Bi, n1i, n2i, k1i, k2i)

@@ -34,7 +34,10 @@ Public (numpy level, vectorised over ``(N, 4)`` shapes): :func:`area`, :func:`se
 
 Kernels (``@njit``; scalar in, scalar tuple out, no allocation) for ``engine``, ``contact``, ``walls``:
 
-- ``_powabs(u, n) -> |u|^n`` (``n == 2`` avoids ``pow``)
+- ``_powabs(u, n) -> |u|^n`` (``n == 2`` avoids ``pow``; so does any n with 4n integer, via ``_pow_pos``)
+- ``_pow_pos(a, e) -> a^e`` for ``a >= 0``: repeated squaring and square roots when ``4e`` is an integer
+  ``<= POW_FAST_MAX`` (integer and half-integer n, and the exponents n - 1, 1/n, n/(n-1) that derive from
+  them where they are quarter-integers), else one ``pow``. Used by every kernel below.
 - ``_F_local(lx, ly, A, B, n1, n2) -> F``; ``_F(x, y, xc, yc, th, A, B, n1, n2) -> F`` (world point)
 - ``_inside(x, y, xc, yc, th, A, B, n1, n2) -> bool`` (``F < 0``)
 - ``_grad_local(lx, ly, A, B, n1, n2) -> (F, Fx, Fy)`` (local gradient)
@@ -69,6 +72,7 @@ __all__ = [
     "check_shapes",
     "SUPPORT_MAX_ITER",
     "SUPPORT_TOL",
+    "POW_FAST_MAX",
 ]
 
 #: Newton iterations allowed for the n1 != n2 support point (monotone; ~6 suffice for n <= 12).
@@ -77,18 +81,63 @@ SUPPORT_MAX_ITER = 60
 SUPPORT_TOL = 1e-14
 #: Samples of the quarter boundary scanned before the golden-section refinement of the bounding radius.
 _RADIUS_SCAN = 128
+#: Largest 4·exponent taken by the multiplication fast path of ``_pow_pos`` (exponents up to 16).
+POW_FAST_MAX = 64.0
 
 
 # ----------------------------------------------------------------------------------------------- kernels
 @njit(cache=CACHE, fastmath=FASTMATH)
+def _ipow(a, k):
+    """a^k for an integer k >= 0 by repeated squaring (<= 2 log2(k) multiplications, no ``pow``)."""
+    r = 1.0
+    while k > 0:
+        if k & 1:
+            r *= a
+        a *= a
+        k >>= 1
+    return r
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _pow_quarter(a, k):
+    """a^(k/4) for an integer k >= 0: a^(k // 4) by squaring times sqrt(a) and/or sqrt(sqrt(a))."""
+    r = _ipow(a, k >> 2)
+    j = k & 3
+    if j != 0:
+        sq = math.sqrt(a)
+        if j == 2:
+            r *= sq
+        else:
+            q = math.sqrt(sq)
+            r *= q if j == 1 else sq * q
+    return r
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _pow_pos(a, e):
+    """a^e for a >= 0 and a real exponent e, without ``pow`` when 4e is an integer in [0, POW_FAST_MAX].
+
+    e = k + j/4 (integer n: n, n - 1; half-integers; the 1/2, 1/4, 3/4 roots of n = 2, 4): a^k by
+    squaring times sqrt(a) and/or sqrt(sqrt(a)). Agrees with ``a ** e`` to a few ulp (tests/test_fastpaths.py).
+    Any other exponent: one ``pow``.
+    """
+    t = 4.0 * e
+    if 0.0 <= t <= POW_FAST_MAX:
+        k = int(t)
+        if k == t:
+            return _pow_quarter(a, k)
+    return a**e
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
 def _powabs(u, n):
-    """|u|^n; exact square without ``pow`` for n == 2."""
+    """|u|^n; exact square for n == 2, repeated multiplication for 4n integer (``_pow_pos``)."""
     if n == 2.0:
         return u * u
     au = abs(u)
     if au == 0.0:
         return 0.0
-    return au**n
+    return _pow_pos(au, n)
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
@@ -132,7 +181,7 @@ def _grad_local(lx, ly, A, B, n1, n2):
             fu = 0.0
             gx = 0.0
         else:
-            p = au ** (n1 - 1.0)
+            p = _pow_pos(au, n1 - 1.0)
             fu = p * au
             gx = n1 * p / A * (1.0 if u > 0.0 else -1.0)
     if n2 == 2.0:
@@ -144,7 +193,7 @@ def _grad_local(lx, ly, A, B, n1, n2):
             fv = 0.0
             gy = 0.0
         else:
-            p = av ** (n2 - 1.0)
+            p = _pow_pos(av, n2 - 1.0)
             fv = p * av
             gy = n2 * p / B * (1.0 if v > 0.0 else -1.0)
     return fu + fv - 1.0, gx, gy
@@ -160,14 +209,41 @@ def _boundary_local(t, A, B, n1, n2):
     elif c == 0.0:
         x = 0.0
     else:
-        x = A * math.copysign(abs(c) ** (2.0 / n1), c)
+        x = A * math.copysign(_pow_pos(abs(c), 2.0 / n1), c)
     if n2 == 2.0:
         y = B * s
     elif s == 0.0:
         y = 0.0
     else:
-        y = B * math.copysign(abs(s) ** (2.0 / n2), s)
+        y = B * math.copysign(_pow_pos(abs(s), 2.0 / n2), s)
     return x, y
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _support_dual(A, B, n, ax, by, dx, dy):
+    """Closed-form support point and value for n1 == n2 = n != 2, ax = |A dx| > 0, by = |B dy| > 0.
+
+    Scaled by the larger term so the powers cannot overflow/underflow for large q = n/(n-1): with
+    m = max(ax, by), T = (min/m)^q, S = 1 + T, h = m S^(1/q); and (ax/h)^(q-1) = (ax/m)^q h / (S ax)
+    (same for by), so the point needs no further pow: two in all (T and S^(1/q)), none for
+    quarter-integer q. (A separate kernel keeps ``_support_local`` small enough to inline.)
+    """
+    q = n / (n - 1.0)
+    if ax >= by:
+        T = _pow_pos(by / ax, q)
+        S = 1.0 + T
+        h = ax * _pow_pos(S, 1.0 / q)
+        r = h / S
+        px = A * math.copysign(r / ax, dx)
+        py = B * math.copysign(T * r / by, dy)
+    else:
+        T = _pow_pos(ax / by, q)
+        S = 1.0 + T
+        h = by * _pow_pos(S, 1.0 / q)
+        r = h / S
+        px = A * math.copysign(T * r / ax, dx)
+        py = B * math.copysign(r / by, dy)
+    return px, py, px * dx + py * dy
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
@@ -191,13 +267,7 @@ def _support_local(A, B, n1, n2, dx, dy):
         if n == 2.0:
             h = math.sqrt(ax * ax + by * by)
             return A * A * dx / h, B * B * dy / h, h
-        q = n / (n - 1.0)
-        # scale by the larger term so the powers cannot overflow/underflow for large q
-        m = max(ax, by)
-        h = m * ((ax / m) ** q + (by / m) ** q) ** (1.0 / q)
-        px = A * math.copysign((ax / h) ** (q - 1.0), dx)
-        py = B * math.copysign((by / h) ** (q - 1.0), dy)
-        return px, py, px * dx + py * dy
+        return _support_dual(A, B, n, ax, by, dx, dy)
     la = math.log(ax / n1)
     lb = math.log(by / n2)
     p1 = n1 / (n1 - 1.0)
