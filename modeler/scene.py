@@ -431,7 +431,9 @@ class RunSpec(Spec):
     method: str = "intersection"
     tol: Positive = 1e-10
     max_iter: int_ranged(1) = 50
-    threads: int_ranged(0) = 0
+    # One thread by default: on the 2-core machines we measure on, the engine's threaded path was
+    # slower in wall time than one thread (BENCHMARKS.md); 0 means every core.
+    threads: int_ranged(0) = 1
     normal_law: Literal["linear", "hertz", "area"] = "linear"
     gravity: vec(2, "numbers [gx, gy] (m/s^2)") = (0.0, -9.81)
 

@@ -1,0 +1,907 @@
+"""The DEM engine loop: `simulate(model, ...) -> Result`.
+
+Python drives, Numba steps. `simulate` validates the model, resolves the scene's features once
+(discs only? non-disc shapes? moving parts? rolling resistance? sensors? walls?), bins the walls
+once per part, and then alternates between
+
+* Python, at chunk boundaries (frames, births, events, capacity overflow): births (a seed whose
+  birth spot overlaps a live seed waits, retried every `BIRTH_RETRY_STEPS`), compaction of the
+  removed seeds out of the live arrays (cost follows the live count; `ids` maps back to the
+  original index), sensor events to `on_events`, frames to `on_frame`, the kinetic-energy
+  watchdog, `stop()`;
+* `_run_chunk`, a jitted loop over many steps with no Python per step. Each step (velocity
+  Verlet, `solver.integrate`): part poses at t + dt (`solver.motion`), predicted positions,
+  neighbour-list rebuild when a centre moved more than skin / 2 in the world or in a moving
+  part's frame (`solver.broadphase`), first kick + drift, the rotated boxes of non-disc seeds,
+  contact forces (`solver.forces`: pair rows and wall rows in parallel, one row per particle,
+  then a serial gather), second kick, sensors / domain / NaN checks (`solver.sensors`).
+
+Watchdogs (stop with Result.status == "failed", a message naming the seed by original index,
+the time and the likely cause; the last good frame has already been emitted):
+  NaN/inf in the state; overlap deeper than `DEEP_OVERLAP_FRACTION` (20 %) of the smaller
+  semi-axis of the seed(s); a seed centre crossing a wall between steps while in contact with it
+  (tunnelling); kinetic energy above `ENERGY_BLOWUP_FACTOR` (100) times the energy put into the
+  seeds (their kinetic energy at birth + the potential energy released since + the work done by
+  the moving parts, floored at sum m |g| r_bound), checked at every chunk end.
+
+Determinism: every step is the same function of the state whatever the chunking, births happen
+only at their birth step or on the retry grid, time is `step * dt`; so a run resumed from a
+frame's `state` reproduces the uninterrupted run bitwise (tested).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numba
+import numpy as np
+from numba import njit, prange
+
+
+def _purge_stale_kernel_caches() -> None:
+    """Delete the solver's Numba cache files when any solver source changed since they were made.
+
+    Numba's cache checks only the source file of the cached function itself, not the modules it
+    calls: a cached `_run_chunk` would keep an old `solver.contact._pp_contact` compiled in after
+    contact.py changed. So a digest of every solver/*.py is kept beside the cache and, when it
+    differs, the solver's *.nbi / *.nbc files are removed before any kernel loads (they are
+    recompiled on first use). Only the default cache location (solver/__pycache__) is handled.
+    """
+    import glob
+    import hashlib
+    import os
+
+    here = os.path.dirname(os.path.abspath(__file__))
+    cache = os.path.join(here, "__pycache__")
+    if numba.config.CACHE_DIR or not os.path.isdir(cache):
+        return
+    h = hashlib.sha256()
+    for path in sorted(glob.glob(os.path.join(here, "*.py"))):
+        with open(path, "rb") as fh:
+            h.update(os.path.basename(path).encode() + b"\0" + fh.read())
+    digest = h.hexdigest()
+    stamp = os.path.join(cache, "solver-sources.sha256")
+    try:
+        with open(stamp) as fh:
+            if fh.read().strip() == digest:
+                return
+    except OSError:
+        pass
+    for path in glob.glob(os.path.join(cache, "*.nbi")) + glob.glob(os.path.join(cache, "*.nbc")):
+        try:
+            os.remove(path)
+        except OSError:
+            pass
+    try:
+        with open(stamp, "w") as fh:
+            fh.write(digest)
+    except OSError:
+        pass
+
+
+_purge_stale_kernel_caches()
+
+
+from solver import forces as _forces
+from solver._jit import CACHE, FASTMATH
+from solver.broadphase import _build_pairs, _build_walls, build_wall_grid
+from solver.errors import SolverError
+from solver.forces import EXT_CACHE, _gather_pairs, _pair_rows, _wall_rows, damping_ratio
+from solver.integrate import (_commit_one, _kick_predict_par, _kick_predict_range, _predict_par,
+                              _predict_range)
+from solver.shapes import _aabb_half
+from solver.model import NORMAL_AREA, NORMAL_HERTZ, NORMAL_LINEAR, Model
+from solver.motion import _part_pose, prepare_motion
+from solver.sensors import EV_COLS, _end_of_step
+from solver.state import (COUNTER_NAMES, N_COUNTERS, STATUS_ALIVE, STATUS_LEFT_DOMAIN,
+                          STATUS_REMOVED_SENSOR, STATUS_UNBORN, Frame, Lists, Live, Result)
+from solver.timestep import check_dt, hertz_stiffness
+
+__all__ = [
+    "simulate",
+    "Frame",
+    "Result",
+    "SKIN_FRACTION",
+    "DEEP_OVERLAP_FRACTION",
+    "ENERGY_BLOWUP_FACTOR",
+    "BIRTH_RETRY_STEPS",
+    "MAX_CHUNK_STEPS",
+]
+
+SKIN_FRACTION = 0.3          # Verlet skin = 0.3 x the largest bounding radius
+DEEP_OVERLAP_FRACTION = 0.2  # overlap watchdog, fraction of the smaller semi-axis
+ENERGY_BLOWUP_FACTOR = 100.0
+BIRTH_RETRY_STEPS = 100
+MAX_CHUNK_STEPS = 5000
+
+FAIL_NAN = 1
+FAIL_DEEP_PAIR = 2
+FAIL_DEEP_WALL = 3
+FAIL_TUNNEL = 4
+
+_C = {name: k for k, name in enumerate(COUNTER_NAMES)}
+
+
+# ============================================================================ kernels
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _parts_at(t, part_motion, part_t, part_omega, part_vel, kphi, koff, ppose, pcs):
+    """Poses (P, 6) and (cos, sin) (P, 2) of every part at time t [s]."""
+    for p in range(part_motion.shape[0]):
+        _part_pose(t, part_motion[p], part_t[p], part_omega[p], part_vel[p], kphi[p], koff[p],
+                   ppose[p])
+        pcs[p, 0] = math.cos(ppose[p, 0])
+        pcs[p, 1] = math.sin(ppose[p, 0])
+
+
+@njit(cache=EXT_CACHE, fastmath=FASTMATH)
+def _advance_range(lo, hi, commit, PT, WL, WG, PR, TB, fpar, ipar, hist_dt, gx, gy, out):
+    """Pass 1 of a step, per particle: first kick + drift (if commit), the rotated box of a
+    non-disc seed, F = m g + wall forces, torque = wall torques (rows owned: no race).
+
+    out (7,) float64 receives [wall contacts, fallbacks, failures, power W, bad code, bad i,
+    bad wall] for this range.
+    """
+    (pos, th, vel, om, frc, trq, shape, rb, isdisc, mass, inertia, inv_m, inv_i, mat, alive,
+     minsemi, ids, aabb, pos_prev, xnew, pos_ref, fw, wpow, rm_reason) = PT
+    wl_start, wl_w, wl_hist, wl_warm, wl_start2, wl_w2, wl_hist2, wl_warm2, wcode = WL
+    wall_kind, wall_params, wall_part, wall_mat, ginfo, gstart, gwall = WG
+    (part_motion, part_center, part_t, part_omega, part_vel, kphi, koff, ppose, pcs, pmoving,
+     pose_ref) = PR
+    kn, kt, zeta, mu, mur = TB
+    dt = fpar[0]
+    deep = fpar[2]
+    tol = fpar[3]
+    has_walls = ipar[7] != 0
+    has_shapes = ipar[10] != 0
+    has_roll = ipar[4] != 0
+    nc = 0
+    nfb = 0
+    nfail = 0
+    pw = 0.0
+    bad = 0
+    bad_i = -1
+    bad_w = -1
+    for i in range(lo, hi):
+        if alive[i] == 0:
+            pos_prev[i, 0] = pos[i, 0]
+            pos_prev[i, 1] = pos[i, 1]
+            frc[i, 0] = 0.0
+            frc[i, 1] = 0.0
+            trq[i] = 0.0
+            continue
+        if commit:
+            _commit_one(i, dt, pos, th, vel, om, frc, trq, inv_m, inv_i, xnew, pos_prev)
+        if has_shapes and isdisc[i] == 0:
+            hx, hy = _aabb_half(th[i], shape[i, 0], shape[i, 1], shape[i, 2], shape[i, 3])
+            aabb[i, 0] = hx
+            aabb[i, 1] = hy
+        m = mass[i]
+        frc[i, 0] = m * gx
+        frc[i, 1] = m * gy
+        trq[i] = 0.0
+    if has_walls:
+        nc, nfb, nfail, pw, bad, bad_i, bad_w = _wall_rows(
+            lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, alive, minsemi,
+            wl_start, wl_w, wl_hist, wl_warm, wcode, frc, trq, wall_kind, wall_params, wall_part,
+            wall_mat, part_center, ppose, pcs, pmoving, kn, kt, zeta, mu, mur, ipar[0], tol,
+            ipar[2], dt, hist_dt, has_roll, deep)
+    out[0] = nc
+    out[1] = nfb
+    out[2] = nfail
+    out[3] = pw
+    out[4] = bad
+    out[5] = bad_i
+    out[6] = bad_w
+
+
+@njit(cache=EXT_CACHE, fastmath=FASTMATH, parallel=True)
+def _advance_par(n, nblk, commit, PT, WL, WG, PR, TB, fpar, ipar, hist_dt, gx, gy, bout):
+    bs = (n + nblk - 1) // nblk
+    for b in prange(nblk):
+        lo = b * bs
+        hi = min(n, lo + bs)
+        _advance_range(lo, hi, commit, PT, WL, WG, PR, TB, fpar, ipar, hist_dt, gx, gy, bout[b])
+
+
+@njit(cache=EXT_CACHE, fastmath=FASTMATH)
+def _pairs_range(lo, hi, direct, PT, NL, TB, fpar, ipar, hist_dt, out):
+    """Pass 2 (pair forces) for rows lo..hi; out (6,) [contacts, fallbacks, failures, bad i,
+    bad j, bad overlap m]."""
+    (pos, th, vel, om, frc, trq, shape, rb, isdisc, mass, inertia, inv_m, inv_i, mat, alive,
+     minsemi, ids, aabb, pos_prev, xnew, pos_ref, fw, wpow, rm_reason) = PT
+    nb_start, nb_j, nb_hist, nb_warm, nb_start2, nb_j2, nb_hist2, nb_warm2, ef, ecode = NL
+    kn, kt, zeta, mu, mur = TB
+    nc, nfb, nfail, bi, bj, bd = _pair_rows(
+        lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, alive, minsemi, aabb,
+        nb_start, nb_j, nb_hist, nb_warm, ef, ecode, frc, trq, direct, kn, kt, zeta, mu, mur,
+        ipar[0], ipar[1], fpar[3], ipar[2], fpar[0], hist_dt, ipar[3] != 0, ipar[4] != 0,
+        fpar[2])
+    out[0] = nc
+    out[1] = nfb
+    out[2] = nfail
+    out[3] = bi
+    out[4] = bj
+    out[5] = bd
+
+
+@njit(cache=EXT_CACHE, fastmath=FASTMATH, parallel=True)
+def _pairs_par(n, nblk, PT, NL, TB, fpar, ipar, hist_dt, bout):
+    bs = (n + nblk - 1) // nblk
+    for b in prange(nblk):
+        lo = b * bs
+        hi = min(n, lo + bs)
+        _pairs_range(lo, hi, False, PT, NL, TB, fpar, ipar, hist_dt, bout[b])
+
+
+@njit(cache=EXT_CACHE, fastmath=FASTMATH)
+def _forces_step(n, commit, PT, NL, WL, WG, PR, TB, fpar, ipar, hist_dt, bout, counters, fstate):
+    """Passes 1 and 2 of a step (serial or parallel), reductions, counters and the overlap /
+    tunnelling watchdogs. Returns False on a failure (counters[10..12], fstate[1] set)."""
+    (pos, th, vel, om, frc, trq, shape, rb, isdisc, mass, inertia, inv_m, inv_i, mat, alive,
+     minsemi, ids, aabb, pos_prev, xnew, pos_ref, fw, wpow, rm_reason) = PT
+    nb_start, nb_j, nb_hist, nb_warm, nb_start2, nb_j2, nb_hist2, nb_warm2, ef, ecode = NL
+    gravity_x = fpar[4]
+    gravity_y = fpar[5]
+    par = ipar[8] != 0
+    nblk = ipar[9] if par else 1
+    if par:
+        _advance_par(n, nblk, commit, PT, WL, WG, PR, TB, fpar, ipar, hist_dt, gravity_x,
+                     gravity_y, bout)
+    else:
+        _advance_range(0, n, commit, PT, WL, WG, PR, TB, fpar, ipar, hist_dt, gravity_x,
+                       gravity_y, bout[0])
+    ok = True
+    nw = 0
+    power = 0.0
+    for b in range(nblk):
+        nw += int(bout[b, 0])
+        counters[5] += int(bout[b, 1])
+        counters[6] += int(bout[b, 2])
+        power += bout[b, 3]
+        if bout[b, 4] != 0 and ok:
+            ok = False
+            counters[10] = FAIL_DEEP_WALL if bout[b, 4] == 4 else FAIL_TUNNEL
+            counters[11] = int(bout[b, 5])
+            counters[12] = int(bout[b, 6])
+    if nw > counters[15]:
+        counters[15] = nw
+    if ipar[5] != 0:
+        fstate[0] += power * fpar[0]
+    if par:
+        _pairs_par(n, nblk, PT, NL, TB, fpar, ipar, hist_dt, bout)
+        _gather_pairs(n, nb_start, nb_j, ef, ecode, frc, trq)
+    else:
+        _pairs_range(0, n, True, PT, NL, TB, fpar, ipar, hist_dt, bout[0])
+    nc = 0
+    for b in range(nblk):
+        nc += int(bout[b, 0])
+        counters[3] += int(bout[b, 1])
+        counters[4] += int(bout[b, 2])
+        if bout[b, 3] >= 0 and ok:
+            ok = False
+            counters[10] = FAIL_DEEP_PAIR
+            counters[11] = int(bout[b, 3])
+            counters[12] = int(bout[b, 4])
+            fstate[1] = bout[b, 5]
+    if nc > counters[2]:
+        counters[2] = nc
+    return ok
+
+
+@njit(cache=EXT_CACHE, fastmath=FASTMATH)
+def _rebuild(n, PT, NL, WL, WG, PR, skin, has_walls, counters):
+    """Both neighbour lists at the positions in xnew; False on overflow (live lists untouched)."""
+    (pos, th, vel, om, frc, trq, shape, rb, isdisc, mass, inertia, inv_m, inv_i, mat, alive,
+     minsemi, ids, aabb, pos_prev, xnew, pos_ref, fw, wpow, rm_reason) = PT
+    nb_start, nb_j, nb_hist, nb_warm, nb_start2, nb_j2, nb_hist2, nb_warm2, ef, ecode = NL
+    wl_start, wl_w, wl_hist, wl_warm, wl_start2, wl_w2, wl_hist2, wl_warm2, wcode = WL
+    wall_kind, wall_params, wall_part, wall_mat, ginfo, gstart, gwall = WG
+    (part_motion, part_center, part_t, part_omega, part_vel, kphi, koff, ppose, pcs, pmoving,
+     pose_ref) = PR
+    cnt, need = _build_pairs(n, xnew, rb, alive, skin, nb_start, nb_j, nb_hist, nb_warm,
+                             nb_start2, nb_j2, nb_hist2, nb_warm2)
+    if cnt < 0:
+        counters[13] = 1
+        counters[14] = need
+        return False
+    wcnt = 0
+    if has_walls:
+        wcnt, wneed = _build_walls(n, xnew, rb, alive, skin, wall_kind, wall_params, part_center,
+                                   ppose, pcs, ginfo, gstart, gwall, wl_start, wl_w, wl_hist,
+                                   wl_warm, wl_start2, wl_w2, wl_hist2, wl_warm2)
+        if wcnt < 0:
+            counters[13] = 2
+            counters[14] = wneed
+            return False
+    for i in range(n + 1):
+        nb_start[i] = nb_start2[i]
+    for e in range(cnt):
+        nb_j[e] = nb_j2[e]
+        nb_hist[e, 0] = nb_hist2[e, 0]
+        nb_hist[e, 1] = nb_hist2[e, 1]
+        for k in range(4):
+            nb_warm[e, k] = nb_warm2[e, k]
+    if has_walls:
+        for i in range(n + 1):
+            wl_start[i] = wl_start2[i]
+        for e in range(wcnt):
+            wl_w[e] = wl_w2[e]
+            for k in range(3):
+                wl_hist[e, k] = wl_hist2[e, k]
+            for k in range(4):
+                wl_warm[e, k] = wl_warm2[e, k]
+    for i in range(n):
+        pos_ref[i, 0] = xnew[i, 0]
+        pos_ref[i, 1] = xnew[i, 1]
+    for p in range(ppose.shape[0]):
+        pose_ref[p, 0] = ppose[p, 0]
+        pose_ref[p, 1] = ppose[p, 1]
+        pose_ref[p, 2] = ppose[p, 2]
+        pose_ref[p, 3] = pcs[p, 0]
+        pose_ref[p, 4] = pcs[p, 1]
+    counters[1] += 1
+    counters[16] = 0
+    return True
+
+
+@njit(cache=EXT_CACHE, fastmath=FASTMATH)
+def _run_chunk(nsteps, step0, init, PT, NL, WL, WG, PR, TB, SN, fpar, ipar, counters, fstate,
+               blk, bout):
+    """Advance up to nsteps steps from step index step0 (t = step0 dt); no Python per step.
+
+    init = 1: no step; build the lists and compute the forces at the current state (t = 0).
+    Returns the number of steps completed. It returns early (counters tell why) on a capacity
+    overflow (counters[13] != 0: that step was not started, nothing changed), on a watchdog
+    failure (counters[10] != 0: that step was taken and is counted) or when the event buffer is
+    nearly full.
+
+    A step: [rebuild if a predicted centre moved > skin / 2] -> pass 1 (kick, drift, boxes,
+    gravity + walls) -> pass 2 (pairs) -> part poses for the next step -> pass 3 (second kick
+    fused with the next prediction) -> sensors / domain / NaN.
+    """
+    (pos, th, vel, om, frc, trq, shape, rb, isdisc, mass, inertia, inv_m, inv_i, mat, alive,
+     minsemi, ids, aabb, pos_prev, xnew, pos_ref, fw, wpow, rm_reason) = PT
+    (part_motion, part_center, part_t, part_omega, part_vel, kphi, koff, ppose, pcs, pmoving,
+     pose_ref) = PR
+    gravity, domain, sensor_line, sensor_remove, events = SN
+    n = pos.shape[0]
+    dt = fpar[0]
+    skin = fpar[1]
+    half2 = 0.25 * skin * skin
+    has_moving = ipar[5] != 0
+    has_sensors = ipar[6] != 0
+    has_walls = ipar[7] != 0
+    par = ipar[8] != 0
+    nblk = ipar[9]
+    S = sensor_line.shape[0]
+    ecap = events.shape[0]
+    if init != 0:
+        _parts_at(step0 * dt, part_motion, part_t, part_omega, part_vel, kphi, koff, ppose, pcs)
+        for i in range(n):
+            xnew[i, 0] = pos[i, 0]
+            xnew[i, 1] = pos[i, 1]
+        if not _rebuild(n, PT, NL, WL, WG, PR, skin, has_walls, counters):
+            return 0
+        _forces_step(n, False, PT, NL, WL, WG, PR, TB, fpar, ipar, 0.0, bout, counters, fstate)
+        return 0
+    if nsteps <= 0:
+        return 0
+    _parts_at((step0 + 1) * dt, part_motion, part_t, part_omega, part_vel, kphi, koff, ppose, pcs)
+    if par:
+        dmax = _predict_par(n, nblk, blk, dt, pos, vel, frc, inv_m, alive, xnew, pos_ref,
+                            part_center, ppose, pcs, pose_ref, pmoving)
+    else:
+        dmax = _predict_range(0, n, dt, pos, vel, frc, inv_m, alive, xnew, pos_ref,
+                              part_center, ppose, pcs, pose_ref, pmoving)
+    for k in range(nsteps):
+        step = step0 + k
+        t0 = step * dt
+        if counters[16] != 0 or dmax > half2:
+            if not _rebuild(n, PT, NL, WL, WG, PR, skin, has_walls, counters):
+                return k
+        ok = _forces_step(n, True, PT, NL, WL, WG, PR, TB, fpar, ipar, dt, bout, counters,
+                          fstate)
+        if has_moving:
+            _parts_at((step + 2) * dt, part_motion, part_t, part_omega, part_vel, kphi, koff,
+                      ppose, pcs)
+        if par:
+            dmax = _kick_predict_par(n, nblk, blk, dt, pos, vel, om, frc, trq, inv_m, inv_i,
+                                     alive, xnew, pos_ref, part_center, ppose, pcs, pose_ref,
+                                     pmoving)
+        else:
+            dmax = _kick_predict_range(0, n, dt, pos, vel, om, frc, trq, inv_m, inv_i, alive,
+                                       xnew, pos_ref, part_center, ppose, pcs, pose_ref, pmoving)
+        counters[0] += 1
+        if not ok:
+            return k + 1
+        if not _end_of_step(n, t0, dt, pos, th, vel, om, pos_prev, alive, ids, rm_reason, domain,
+                            sensor_line, sensor_remove, has_sensors, events, counters):
+            return k + 1
+        if has_sensors and counters[9] + n * S > ecap:
+            return k + 1
+    return nsteps
+
+
+# ============================================================================ set-up
+class _Setup:
+    """Everything derived once from the Model (validated): per-particle constants, tables,
+    wall grids, motion integrals and feature flags."""
+
+    def __init__(self, model: Model):
+        if not isinstance(model, Model):
+            raise SolverError(f"simulate: expected a solver.model.Model, got {type(model).__name__}")
+        m = model
+        N = m.n_particles
+        self.N = N
+        f64 = lambda a, shape=None: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
+        shape = f64(m.shape).reshape(-1, 4)
+        if shape.shape[0] != N:
+            raise SolverError(f"Model.shape: expected (N, 4), got {shape.shape}")
+        for name in ("thickness", "mass", "inertia", "theta", "omega", "t_birth"):
+            a = np.asarray(getattr(m, name))
+            if a.shape != (N,):
+                raise SolverError(f"Model.{name}: expected shape ({N},), got {a.shape}")
+        for name in ("pos", "vel"):
+            a = np.asarray(getattr(m, name))
+            if a.shape != (N, 2):
+                raise SolverError(f"Model.{name}: expected shape ({N}, 2), got {a.shape}")
+        if N and (np.any(shape[:, :2] <= 0) or np.any(shape[:, 2:] <= 1.0)):
+            raise SolverError("Model.shape: expected A, B > 0 m and n1, n2 > 1")
+        mass = f64(m.mass)
+        inertia = f64(m.inertia)
+        if N and (np.any(mass <= 0) or np.any(inertia <= 0)):
+            raise SolverError("Model.mass / Model.inertia: expected positive values")
+        if not (m.dt > 0 and m.duration >= 0 and m.output_interval > 0):
+            raise SolverError("Model.dt, duration, output_interval: expected dt > 0, "
+                              "duration >= 0, output_interval > 0")
+        M = np.asarray(m.kn).shape[0]
+        for name in ("kn", "kt", "restitution", "friction", "rolling_friction"):
+            if np.asarray(getattr(m, name)).shape != (M, M):
+                raise SolverError(f"Model.{name}: expected an (M, M) table, M = {M}")
+        mat = np.ascontiguousarray(m.material, dtype=np.int64)
+        wmat = np.ascontiguousarray(m.wall_material, dtype=np.int64)
+        if (N and (mat.min() < 0 or mat.max() >= M)) or (wmat.size and (wmat.min() < 0 or wmat.max() >= M)):
+            raise SolverError(f"Model.material / wall_material: expected indices in [0, {M})")
+        if m.normal_law not in (NORMAL_LINEAR, NORMAL_HERTZ, NORMAL_AREA):
+            raise SolverError(f"Model.normal_law = {m.normal_law}: expected 0, 1 or 2")
+        if m.normal_law == NORMAL_AREA:
+            raise SolverError("Model.normal_law = NORMAL_AREA is not available in the engine yet "
+                              "(solver.contact._overlap_area is not wired into the contact loop); "
+                              "use NORMAL_LINEAR (0) or NORMAL_HERTZ (1)")
+        self.model = m
+        self.dt = float(m.dt)
+        self.isdisc = ((shape[:, 0] == shape[:, 1]) & (shape[:, 2] == 2.0)
+                       & (shape[:, 3] == 2.0)).astype(np.uint8)
+        self.discs_only = bool(np.all(self.isdisc == 1))
+        from solver.shapes import bounding_radius  # numpy-level wrapper
+
+        rb = np.where(self.isdisc == 1, shape[:, 0],
+                      np.asarray(bounding_radius(shape), dtype=np.float64).reshape(-1) if N else 0.0)
+        self.props = {
+            "shape": shape, "rb": np.ascontiguousarray(rb, dtype=np.float64),
+            "isdisc": self.isdisc, "mass": mass, "inertia": inertia, "inv_m": 1.0 / mass,
+            "inv_i": 1.0 / inertia, "material": mat,
+            "minsemi": np.ascontiguousarray(np.minimum(shape[:, 0], shape[:, 1])),
+        }
+        # walls and parts
+        W = m.n_walls
+        self.W = W
+        P = int(np.asarray(m.part_motion).shape[0])
+        self.P = P
+        wall_kind = np.ascontiguousarray(m.wall_kind, dtype=np.int64)
+        wall_params = f64(m.wall_params).reshape(-1, 8)
+        wall_part = np.ascontiguousarray(m.wall_part, dtype=np.int64)
+        if W and (wall_part.min() < 0 or wall_part.max() >= P):
+            raise SolverError(f"Model.wall_part: expected part indices in [0, {P})")
+        if W and (wall_kind.min() < 0 or wall_kind.max() > 2):
+            raise SolverError("Model.wall_kind: expected 0 (segment), 1 (arc) or 2 (elliptic arc)")
+        part_motion = np.ascontiguousarray(m.part_motion, dtype=np.int64)
+        part_t = f64(m.part_t).reshape(P, -1)
+        K = part_t.shape[1]
+        part_omega = f64(m.part_omega).reshape(P, K)
+        part_vel = f64(m.part_vel).reshape(P, K, 2)
+        kphi, koff = prepare_motion(part_motion, part_t, part_omega, part_vel)
+        has_wall_of = np.zeros(P, dtype=bool)
+        has_wall_of[wall_part] = True
+        self.pmoving = ((part_motion != 0) & has_wall_of).astype(np.uint8)
+        needs_ext_wall = bool(W and (np.any(wall_kind == 2) or not self.discs_only))
+        if needs_ext_wall and not _forces.HAVE_WALL_CONTACT:
+            raise SolverError("this scene needs solver.walls._wall_contact (non-disc seeds or "
+                              "elliptic-arc walls), which is not available")
+        if not self.discs_only and not _forces.HAVE_PP_CONTACT:
+            raise SolverError("this scene has non-disc seeds and needs solver.contact._pp_contact,"
+                              " which is not available")
+        rbmax = float(rb.max()) if N else 1e-3
+        self.skin = SKIN_FRACTION * rbmax
+        ginfo, gstart, gwall = build_wall_grid(wall_kind, wall_params, wall_part, P,
+                                               rbmax + self.skin, 2.0 * rbmax + self.skin)
+        self.WG = (wall_kind, wall_params, wall_part, wmat, ginfo, gstart, gwall)
+        self.ppose = np.zeros((P, 6))
+        self.pcs = np.zeros((P, 2))
+        self.pcs[:, 0] = 1.0
+        self.part_center = f64(m.part_center).reshape(P, 2)
+        self.PR_static = (part_motion, self.part_center, part_t, part_omega, part_vel, kphi, koff)
+        # tables
+        e = np.asarray(m.restitution, dtype=np.float64)
+        zeta = np.vectorize(lambda v: damping_ratio(float(v)))(e) if M else np.zeros((0, 0))
+        self.TB = (f64(m.kn), f64(m.kt), f64(zeta).reshape(M, M), f64(m.friction),
+                   f64(m.rolling_friction))
+        # features
+        used = np.unique(np.concatenate([mat, wmat])) if (N or W) else np.zeros(0, dtype=np.int64)
+        self.has_roll = bool(np.any(np.asarray(m.rolling_friction)[np.ix_(used, used)] > 0)) if used.size else False
+        S = int(np.asarray(m.sensor_line).reshape(-1, 4).shape[0])
+        self.sensor_line = f64(m.sensor_line).reshape(S, 4)
+        self.sensor_remove = np.ascontiguousarray(m.sensor_remove, dtype=np.uint8).reshape(S)
+        self.S = S
+        self.domain = f64(m.domain).reshape(4)
+        self.gravity = f64(m.gravity).reshape(2)
+        # time step check
+        knt = np.asarray(m.kn, dtype=np.float64)
+        kn_max = float(knt[np.ix_(used, used)].max()) if used.size else 0.0
+        if kn_max > 0 and N:
+            if m.normal_law == NORMAL_HERTZ:
+                kn_max = hertz_stiffness(kn_max, DEEP_OVERLAP_FRACTION * float(self.props["minsemi"].min()))
+            self.dt_limit = check_dt(self.dt, shape, mass, inertia, kn_max)
+        else:
+            self.dt_limit = math.inf
+        self.method_id = 0
+        if not self.discs_only:
+            from solver.contact import METHOD_IDS
+
+            if m.method not in METHOD_IDS:
+                raise SolverError(f"Model.method = {m.method!r}: expected one of {sorted(METHOD_IDS)}")
+            self.method_id = int(METHOD_IDS[m.method])
+        self.birth_step = np.ceil(np.asarray(m.t_birth, dtype=np.float64) / self.dt - 1e-9).astype(np.int64)
+        self.birth_step = np.maximum(self.birth_step, 0)
+        self.n_total = int(round(float(m.duration) / self.dt))
+        self.frame_every = max(1, int(round(float(m.output_interval) / self.dt)))
+        self.fpar = np.array([self.dt, self.skin, DEEP_OVERLAP_FRACTION, float(m.tol),
+                              float(self.gravity[0]), float(self.gravity[1])])
+
+    def ipar(self, has_shapes: bool, par: bool, nblk: int) -> np.ndarray:
+        m = self.model
+        return np.array([
+            int(m.normal_law), self.method_id, int(m.max_iter), int(self.discs_only),
+            int(self.has_roll), int(bool(np.any(self.pmoving))), int(self.S > 0), int(self.W > 0),
+            int(par), int(nblk), int(has_shapes),
+        ], dtype=np.int64)
+
+
+def _method_names() -> tuple:
+    try:
+        from solver.contact import METHOD_IDS
+
+        return tuple(METHOD_IDS)
+    except Exception:  # noqa: BLE001
+        return ()
+
+
+def _energy(live: Live, g) -> tuple:
+    """(kinetic [J], potential -m g.x [J], index of the seed with most kinetic energy)."""
+    if live.n == 0:
+        return 0.0, 0.0, -1
+    ke = 0.5 * live.mass * (live.vel**2).sum(axis=1) + 0.5 * live.inertia * live.omega**2
+    pe = -live.mass * (live.pos @ g)
+    return float(ke.sum()), float(pe.sum()), int(np.argmax(ke))
+
+
+# ============================================================================ driver
+def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, stop=None,
+             resume=None, checkpoint_every_frame=True) -> Result:
+    """Run the DEM simulation of `model` from t = 0 (or from `resume`) to `model.duration`.
+
+    Args:
+        model: solver.model.Model (SI arrays; see its docstring).
+        on_frame: callable(Frame) at t = 0, every `output_interval` and at the end (and, for an
+            interrupted run, at the stop). Arrays are full-size (original N indexing) copies.
+            A resumed run does not repeat the frame of its resume point.
+        on_events: callable(list of (time s, particle, sensor, x m, y m, vx m/s, vy m/s,
+            direction +1/-1)) with the sensor crossings of each chunk, in step order.
+        max_steps: at most this many steps in this call.
+        stop: callable() -> bool polled between chunks; True ends the run with status
+            "interrupted" after a final frame.
+        resume: a `Frame.state` dict from an earlier run of the same model.
+        checkpoint_every_frame: attach the state dict to every frame (else only the last one).
+    Returns:
+        Result(status, message, steps, t_end, counters, timings).
+    Raises:
+        SolverError: the model is invalid (message names the field) or its dt is above the stable
+        limit.
+    """
+    t_start = time.perf_counter()
+    setup = _Setup(model)
+    N, P = setup.N, setup.P
+    threads = int(model.threads) if int(model.threads) > 0 else int(numba.config.NUMBA_NUM_THREADS)
+    threads = max(1, min(threads, int(numba.config.NUMBA_NUM_THREADS)))
+    numba.set_num_threads(threads)
+    par = threads > 1
+    nblk = threads
+    g = setup.gravity
+    counters = np.zeros(N_COUNTERS, dtype=np.int64)
+    fstate = np.zeros(4)
+    blk = np.zeros(max(nblk, 1))
+    bout = np.zeros((max(nblk, 1), 8))
+    ppose = setup.ppose
+    pcs = setup.pcs
+    pose_ref = np.zeros((P, 5))
+    pose_ref[:, 3] = 1.0
+
+    if resume is not None:
+        st = resume
+        step = int(st["step"])
+        status = np.asarray(st["status"]).astype(np.int8).copy()
+        live = Live.from_state(setup.props, st)
+        lists = Lists.from_state(st)
+        last = {k: np.asarray(st["last_" + k]).copy() for k in ("pos", "theta", "vel", "omega")}
+        pose_ref[:] = st["pose_ref"]
+        counters[:] = st["counters"]
+        fstate[:] = st["fstate"]
+        energy = {k: float(st["energy_" + k]) for k in ("ke_in", "pe_in", "pe_out")}
+        regrowths = int(st["regrowths"])
+        init = False
+    else:
+        step = 0
+        status = np.zeros(N, dtype=np.int8)
+        last = {"pos": np.array(model.pos, dtype=np.float64).reshape(N, 2),
+                "theta": np.array(model.theta, dtype=np.float64).reshape(N),
+                "vel": np.array(model.vel, dtype=np.float64).reshape(N, 2),
+                "omega": np.array(model.omega, dtype=np.float64).reshape(N)}
+        empty = np.zeros(0, dtype=np.int64)
+        live = Live(None, setup.props, empty, np.zeros((0, 2)), np.zeros(0), np.zeros((0, 2)),
+                    np.zeros(0), np.zeros((0, 2)), np.zeros(0), np.zeros((0, 2)))
+        lists = Lists(0, 64, 64)
+        energy = {"ke_in": 0.0, "pe_in": 0.0, "pe_out": 0.0}
+        regrowths = 0
+        init = True
+    floor_e = float(np.sum(setup.props["mass"] * np.linalg.norm(g) * setup.props["rb"])) + 1e-12
+    ecap0 = 1024
+
+    def tuples(live, lists, events):
+        PT = (live.pos, live.theta, live.vel, live.omega, live.force, live.torque, live.shape,
+              live.rb, live.isdisc, live.mass, live.inertia, live.inv_m, live.inv_i, live.mat,
+              live.alive, live.minsemi, live.ids, live.aabb, live.pos_prev, live.xnew,
+              live.pos_ref, live.fw, live.wpow, live.rm_reason)
+        NL = (lists.nb_start, lists.nb_j, lists.nb_hist, lists.nb_warm, lists.nb_start2,
+              lists.nb_j2, lists.nb_hist2, lists.nb_warm2, lists.ef, lists.ecode)
+        WL = (lists.wl_start, lists.wl_w, lists.wl_hist, lists.wl_warm, lists.wl_start2,
+              lists.wl_w2, lists.wl_hist2, lists.wl_warm2, lists.wcode)
+        PR = setup.PR_static + (ppose, pcs, setup.pmoving, pose_ref)
+        SN = (setup.gravity, setup.domain, setup.sensor_line, setup.sensor_remove, events)
+        return PT, NL, WL, PR, SN
+
+    def call(nsteps, init_flag, live, lists):
+        has_shapes = bool(np.any(live.isdisc == 0))
+        events = np.zeros((max(ecap0, 2 * live.n * setup.S), EV_COLS))
+        counters[9] = 0
+        PT, NL, WL, PR, SN = tuples(live, lists, events)
+        done = _run_chunk(nsteps, step, int(init_flag), PT, NL, WL, setup.WG, PR, setup.TB, SN,
+                          setup.fpar, setup.ipar(has_shapes, par, nblk), counters, fstate, blk, bout)
+        return int(done), events[: counters[9]].copy()
+
+    # compile (a zero-step call), timed apart from the loop
+    t_c = time.perf_counter()
+    call(0, False, live, lists)
+    compile_s = time.perf_counter() - t_c
+
+    def births(live, lists, step):
+        """Insert the seeds due at this step whose birth spot is free; returns (live, lists)."""
+        due = np.nonzero((status == STATUS_UNBORN) & (setup.birth_step <= step))[0]
+        if due.size == 0:
+            return live, lists
+        lag = step - setup.birth_step[due]
+        due = due[(lag == 0) | (lag % BIRTH_RETRY_STEPS == 0)]
+        if due.size == 0:
+            return live, lists
+        rb = setup.props["rb"]
+        shp = setup.props["shape"]
+        isd = setup.isdisc
+        keep_alive = live.alive == 1
+        occ_pos = live.pos[keep_alive]
+        occ_th = live.theta[keep_alive]
+        occ_rb = live.rb[keep_alive]
+        occ_shape = live.shape[keep_alive]
+        occ_disc = live.isdisc[keep_alive]
+        new = []
+        for i in due:
+            p = last["pos"][i]
+            if step > 0 and occ_pos.shape[0]:
+                d = np.hypot(occ_pos[:, 0] - p[0], occ_pos[:, 1] - p[1])
+                near = np.nonzero(d < occ_rb + rb[i])[0]
+                if near.size and isd[i] and np.all(occ_disc[near] == 1):
+                    if np.any(d[near] < occ_rb[near] + rb[i]):
+                        continue
+                elif near.size:
+                    from solver.contact import contact_batch
+
+                    k = near.size
+                    pose_i = np.tile([p[0], p[1], last["theta"][i]], (k, 1))
+                    pose_j = np.column_stack([occ_pos[near], occ_th[near]])
+                    res = contact_batch(pose_i, np.tile(shp[i], (k, 1)), pose_j, occ_shape[near],
+                                        method="mtd" if "mtd" in _method_names() else setup.model.method)
+                    if np.any(np.asarray(res[0]) > 0):
+                        continue
+            new.append(i)
+            occ_pos = np.vstack([occ_pos, p[None, :]])
+            occ_th = np.append(occ_th, last["theta"][i])
+            occ_rb = np.append(occ_rb, rb[i])
+            occ_shape = np.vstack([occ_shape, shp[i][None, :]])
+            occ_disc = np.append(occ_disc, isd[i])
+        if not new:
+            return live, lists
+        new = np.array(new, dtype=np.int64)
+        keep = live.alive == 1
+        m_ = setup.props["mass"][new]
+        force = m_[:, None] * g[None, :]
+        live2 = live.select(keep).append(new, last["pos"][new], last["theta"][new],
+                                         last["vel"][new], last["omega"][new], force)
+        lists2 = lists.remap(keep, live2.n)
+        status[new] = STATUS_ALIVE
+        ke = 0.5 * m_ * (last["vel"][new] ** 2).sum(axis=1) + 0.5 * setup.props["inertia"][new] * last["omega"][new] ** 2
+        energy["ke_in"] += float(ke.sum())
+        energy["pe_in"] += float((-m_ * (last["pos"][new] @ g)).sum())
+        counters[16] = 1
+        return live2, lists2
+
+    def compact(live, lists):
+        rm = live.rm_reason != 0
+        if not np.any(rm):
+            return live, lists
+        gone = live.ids[rm]
+        why = live.rm_reason[rm]
+        status[gone[why == 1]] = STATUS_REMOVED_SENSOR
+        status[gone[why == 2]] = STATUS_LEFT_DOMAIN
+        for k, arr in (("pos", live.pos), ("theta", live.theta), ("vel", live.vel), ("omega", live.omega)):
+            last[k][gone] = arr[rm]
+        energy["pe_out"] += float((-live.mass[rm] * (live.pos[rm] @ g)).sum())
+        keep = ~rm
+        return live.select(keep), lists.remap(keep, int(keep.sum()))
+
+    def snapshot(live, lists):
+        st = {"step": np.int64(step), "t": np.float64(step * setup.dt), "status": status.copy(),
+              "pose_ref": pose_ref.copy(), "counters": counters.copy(), "fstate": fstate.copy(),
+              "regrowths": np.int64(regrowths)}
+        for k in last:
+            st["last_" + k] = last[k].copy()
+        for k, v in energy.items():
+            st["energy_" + k] = np.float64(v)
+        st.update(live.to_state())
+        st.update(lists.to_state())
+        return st
+
+    def emit(live, lists, final=False):
+        if on_frame is None:
+            return
+        for k, arr in (("pos", live.pos), ("theta", live.theta), ("vel", live.vel), ("omega", live.omega)):
+            last[k][live.ids] = arr
+        t = step * setup.dt
+        pp = np.zeros((P, 6))
+        ms, mc, mt, mo, mv, kphi, koff = setup.PR_static
+        for p in range(P):
+            _part_pose(t, int(ms[p]), mt[p], mo[p], mv[p], kphi[p], koff[p], pp[p])
+        state = snapshot(live, lists) if (checkpoint_every_frame or final) else None
+        on_frame(Frame(t=t, pos=last["pos"].copy(), theta=last["theta"].copy(),
+                       vel=last["vel"].copy(), omega=last["omega"].copy(),
+                       alive=status == STATUS_ALIVE, part_angle=pp[:, 0].copy(),
+                       part_offset=pp[:, 1:3].copy(), state=state))
+
+    def fail_message(live) -> str:
+        code = int(counters[10])
+        i = int(counters[11])
+        t = step * setup.dt
+        oid = int(live.ids[i]) if 0 <= i < live.n else -1
+        if code == FAIL_NAN:
+            return (f"seed {oid}: non-finite position or velocity at t = {t:.6g} s "
+                    f"(dt too large or stiffness too low/high for this scene)")
+        if code == FAIL_DEEP_PAIR:
+            j = int(counters[12])
+            oj = int(live.ids[j]) if 0 <= j < live.n else -1
+            lim = DEEP_OVERLAP_FRACTION * min(live.minsemi[i], live.minsemi[j])
+            return (f"seeds {oid} and {oj}: overlap {fstate[1]:.3g} m deeper than "
+                    f"{DEEP_OVERLAP_FRACTION:.0%} of the smaller semi-axis ({lim:.3g} m) at "
+                    f"t = {t:.6g} s (dt too large or stiffness too low for these speeds)")
+        if code == FAIL_DEEP_WALL:
+            return (f"seed {oid}: overlap with wall {int(counters[12])} deeper than "
+                    f"{DEEP_OVERLAP_FRACTION:.0%} of its smaller semi-axis at t = {t:.6g} s "
+                    f"(dt too large or wall stiffness too low for these speeds)")
+        if code == FAIL_TUNNEL:
+            return (f"seed {oid}: its centre tunnelled through wall {int(counters[12])} at "
+                    f"t = {t:.6g} s (dt too large or stiffness too low for these speeds)")
+        return f"unknown failure code {code} at t = {t:.6g} s"
+
+    t_loop = time.perf_counter()
+    c_loop = time.process_time()
+    result_status, message = "finished", ""
+    end_step = setup.n_total if max_steps is None else min(setup.n_total, step + int(max_steps))
+    fe = setup.frame_every
+    last_emitted = -1
+
+    if init:
+        live, lists = births(live, lists, 0)
+        while True:
+            counters[13] = 0
+            call(0, True, live, lists)
+            if counters[13] == 1:
+                lists.grow_pairs(int(counters[14]))
+                regrowths += 1
+                continue
+            if counters[13] == 2:
+                lists.grow_walls(int(counters[14]))
+                regrowths += 1
+                continue
+            break
+        counters[16] = 0
+        if counters[10] != 0:
+            return Result("failed", fail_message(live), step, 0.0,
+                          dict(_public(counters, status), overflow_regrowths=regrowths),
+                          {"compile_s": compile_s, "loop_s": 0.0,
+                           "total_s": time.perf_counter() - t_start})
+        emit(live, lists)
+        last_emitted = 0
+
+    while step < end_step:
+        if stop is not None and stop():
+            result_status, message = "interrupted", f"interrupted at t = {step * setup.dt:.6g} s"
+            break
+        live, lists = births(live, lists, step)
+        nxt = min((step // fe + 1) * fe, end_step, step + MAX_CHUNK_STEPS)
+        unborn = np.nonzero(status == STATUS_UNBORN)[0]
+        if unborn.size:
+            bs = setup.birth_step[unborn]
+            future = bs[bs > step]
+            cand = [int(future.min())] if future.size else []
+            waiting = bs[bs <= step]
+            if waiting.size:
+                lag = step - waiting
+                cand.append(int((step + (BIRTH_RETRY_STEPS - lag % BIRTH_RETRY_STEPS)).min()))
+            if cand:
+                nxt = min(nxt, min(cand))
+        counters[13] = 0
+        done, ev = call(nxt - step, False, live, lists)
+        step += done
+        if ev.shape[0] and on_events is not None:
+            on_events([(float(r[0]), int(r[1]), int(r[2]), float(r[3]), float(r[4]), float(r[5]),
+                        float(r[6]), int(r[7])) for r in ev])
+        if counters[13] != 0:
+            if counters[13] == 1:
+                lists.grow_pairs(int(counters[14]))
+            else:
+                lists.grow_walls(int(counters[14]))
+            regrowths += 1
+            counters[13] = 0
+            continue
+        if counters[10] != 0:
+            result_status, message = "failed", fail_message(live)
+            break
+        live, lists = compact(live, lists)
+        ke, pe, imax = _energy(live, g)
+        budget = energy["ke_in"] + max(0.0, energy["pe_in"] - pe - energy["pe_out"]) + max(0.0, fstate[0])
+        if ke > ENERGY_BLOWUP_FACTOR * budget + floor_e:
+            result_status = "failed"
+            message = (f"seed {int(live.ids[imax])}: kinetic energy {ke:.3g} J is more than "
+                       f"{ENERGY_BLOWUP_FACTOR:.0f}x the energy put in ({budget:.3g} J) at "
+                       f"t = {step * setup.dt:.6g} s (dt too large or stiffness too low/high)")
+            break
+        if step % fe == 0 or step == end_step:
+            emit(live, lists, final=(step == end_step))
+            last_emitted = step
+    if result_status == "finished" and step < setup.n_total:
+        message = f"stopped after max_steps = {int(max_steps)} steps at t = {step * setup.dt:.6g} s"
+    if result_status == "interrupted" and last_emitted != step:
+        emit(live, lists, final=True)
+    loop_s = time.perf_counter() - t_loop
+    loop_cpu_s = time.process_time() - c_loop
+    out_counters = _public(counters, status)
+    out_counters["overflow_regrowths"] = int(regrowths)
+    return Result(result_status, message, step, step * setup.dt, out_counters,
+                  {"compile_s": compile_s, "loop_s": loop_s, "loop_cpu_s": loop_cpu_s,
+                   "total_s": time.perf_counter() - t_start, "threads": threads})
+
+
+def _public(counters, status) -> dict:
+    out = {name: int(counters[k]) for k, name in enumerate(COUNTER_NAMES) if not name.startswith("_")}
+    out["born"] = int(np.sum(status != STATUS_UNBORN))
+    out["alive"] = int(np.sum(status == STATUS_ALIVE))
+    out["removed_sensor"] = int(np.sum(status == STATUS_REMOVED_SENSOR))
+    out["left_domain"] = int(np.sum(status == STATUS_LEFT_DOMAIN))
+    return out

@@ -1,0 +1,591 @@
+"""Contact force laws: small njit functions the engine's contact loop calls per contact.
+
+Conventions (shared with `solver/engine.py`): the unit normal n points from body i to body j
+(or to the wall); delta >= 0 is the overlap [m]; v_n = (v_i,c - v_j,c) . n is the approach speed
+[m/s] at the contact point c (positive when closing); m_eff is the translational effective mass
+(m_i m_j / (m_i + m_j), or m_i against a wall) [kg]. Each law returns the magnitude of the normal
+force pushing i away from j (the force on i is -F_n n); the sign is not clamped, so a linear
+contact ends exactly where delta = 0 and reproduces the input restitution (as LAMMPS
+`gran/hooke/history` does with `limit_damping` off).
+
+Normal laws (`normal_force`, id = `solver.model.NORMAL_*`):
+
+* NORMAL_LINEAR (linear spring-dashpot; Cundall & Strack 1979, damping as in Tsuji et al. 1992):
+
+  .. math:: F_n = k_n \\delta + c_n v_n,\\quad c_n = 2\\zeta\\sqrt{k_n m_{eff}},\\quad
+            \\zeta = -\\ln e / \\sqrt{\\pi^2 + \\ln^2 e}
+
+  so that e = exp(-pi zeta / sqrt(1 - zeta^2)) and t_c = pi / sqrt(k/m - (c/2m)^2).
+* NORMAL_HERTZ (Hertz-type, k in N/m^1.5 for this law; damping of Tsuji et al. 1992 in the
+  LIGGGHTS form):
+
+  .. math:: F_n = k \\delta^{3/2} + c_n v_n,\\quad c_n = 2\\sqrt{5/6}\\,\\zeta\\sqrt{S_n m_{eff}},
+            \\quad S_n = \\tfrac32 k \\delta^{1/2}
+
+  (the restitution is then close to, not exactly, e).
+* NORMAL_AREA (force from the overlap-area potential, research brief §0.1) is NOT available in
+  the engine yet: `solver.engine.simulate` refuses it with a SolverError. The kernel
+  `solver.contact._overlap_area` exists, but wiring it in (its own warm-start slot next to the
+  narrow phase's, a wall counterpart, the stiffness scale for the time-step check) is left open.
+
+Tangential law (`tangential_force`): Cundall-Strack incremental spring with Coulomb limit.
+The spring u (2,) [m] is carried per contact; each step it is first rotated into the current
+tangent plane (normal component removed, length kept, as LAMMPS `gran/hooke/history`), then
+u += v_t dt; F_t = -k_t u - c_t v_t with c_t = c_n / 2 (the LAMMPS default gamma_t = gamma_n / 2,
+as in the peers' benchmark); if |F_t| > mu F_n the force is scaled to mu F_n and the spring set to
+u = -(F_t + c_t v_t) / k_t (so it stays consistent with the sliding force).
+
+Rolling resistance (`rolling_torque`): constant directional torque (Ai et al. 2011, model A)
+T_i = -mu_r |F_n| r* sign(w_i - w_j), with r* the reduced rolling radius, limited so that it can
+at most stop the relative spin within one step (|T| <= I* |w_rel| / dt), which removes the
+chatter of the pure sign law.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from solver._jit import CACHE, FASTMATH
+
+__all__ = [
+    "damping_ratio",
+    "linear_normal",
+    "hertz_normal",
+    "normal_force",
+    "tangential_force",
+    "rolling_torque",
+]
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def damping_ratio(e):
+    """Damping ratio of the linear spring-dashpot with restitution e.
+
+    .. math:: \\zeta = -\\ln e / \\sqrt{\\pi^2 + \\ln^2 e}
+
+    Args: e: restitution in (0, 1]; e <= 0 is taken as critical damping (zeta = 1).
+    """
+    if e >= 1.0:
+        return 0.0
+    if e <= 0.0:
+        return 1.0
+    le = math.log(e)
+    return -le / math.sqrt(math.pi * math.pi + le * le)
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def linear_normal(delta, vn, kn, zeta, meff):
+    """Linear spring-dashpot normal force [N].
+
+    .. math:: F_n = k_n \\delta + 2\\zeta\\sqrt{k_n m_{eff}}\\, v_n
+
+    Args: delta [m] overlap, vn [m/s] approach speed, kn [N/m], zeta [-], meff [kg].
+    Returns: (F_n [N], c_n [N s/m]).
+    """
+    cn = 2.0 * zeta * math.sqrt(kn * meff)
+    return kn * delta + cn * vn, cn
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def hertz_normal(delta, vn, k, zeta, meff):
+    """Hertz-type normal force [N], k [N/m^1.5].
+
+    .. math:: F_n = k\\delta^{3/2} + 2\\sqrt{5/6}\\,\\zeta\\sqrt{\\tfrac32 k\\delta^{1/2} m_{eff}}\\,v_n
+
+    Returns: (F_n [N], c_n [N s/m]).
+    """
+    sd = math.sqrt(delta)
+    sn = 1.5 * k * sd
+    cn = 2.0 * math.sqrt(5.0 / 6.0) * zeta * math.sqrt(sn * meff)
+    return k * delta * sd + cn * vn, cn
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def normal_force(law, delta, vn, kn, zeta, meff):
+    """Switch over the normal laws (law = NORMAL_LINEAR 0 or NORMAL_HERTZ 1). Returns (F_n, c_n)."""
+    if law == 1:
+        return hertz_normal(delta, vn, kn, zeta, meff)
+    return linear_normal(delta, vn, kn, zeta, meff)
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def tangential_force(ux, uy, nx, ny, vtx, vty, dt, kt, ct, mu, fn):
+    """Cundall-Strack tangential spring with Coulomb limit.
+
+    .. math:: u \\leftarrow \\mathrm{rot}(u) + v_t\\,dt,\\quad F_t = -k_t u - c_t v_t,\\quad
+              |F_t| \\le \\mu F_n
+
+    Args:
+        ux, uy: spring [m] from the previous step (world frame); nx, ny: current unit normal;
+        vtx, vty: tangential relative velocity of i with respect to j at the contact [m/s];
+        dt: [s] increment time (0: evaluate without advancing the spring); kt [N/m]; ct [N s/m];
+        mu [-]; fn: normal force [N] (negative values are treated as 0).
+    Returns:
+        (ftx, fty, ux, uy): force on i [N] and the updated spring [m].
+    """
+    # rotate the old spring into the current tangent plane, keeping its length
+    un = ux * nx + uy * ny
+    if un != 0.0:
+        mag2 = ux * ux + uy * uy
+        ux -= un * nx
+        uy -= un * ny
+        new2 = ux * ux + uy * uy
+        if new2 > 0.0:
+            s = math.sqrt(mag2 / new2)
+            ux *= s
+            uy *= s
+    ux += vtx * dt
+    uy += vty * dt
+    ftx = -kt * ux - ct * vtx
+    fty = -kt * uy - ct * vty
+    fmax = mu * fn if fn > 0.0 else 0.0
+    ft2 = ftx * ftx + fty * fty
+    if ft2 > fmax * fmax:
+        if ft2 > 0.0:
+            s = fmax / math.sqrt(ft2)
+            ftx *= s
+            fty *= s
+        if kt > 0.0:
+            ux = -(ftx + ct * vtx) / kt
+            uy = -(fty + ct * vty) / kt
+        else:
+            ux = 0.0
+            uy = 0.0
+    return ftx, fty, ux, uy
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def rolling_torque(mur, fn, rroll, wrel, ieff, dt):
+    """Constant directional rolling-resistance torque on i [N m].
+
+    .. math:: T_i = -\\mu_r |F_n| r^* \\operatorname{sign}(\\omega_i - \\omega_j),
+              \\quad |T_i| \\le I^* |\\omega_i - \\omega_j| / dt
+
+    Args: mur [-]; fn [N]; rroll [m] reduced rolling radius; wrel [rad/s]; ieff [kg m^2]
+    (I_i I_j / (I_i + I_j), or I_i against a wall); dt [s].
+    """
+    if wrel == 0.0 or mur == 0.0:
+        return 0.0
+    t = mur * abs(fn) * rroll
+    lim = ieff * abs(wrel) / dt
+    if t > lim:
+        t = lim
+    return -t if wrel > 0.0 else t
+
+
+# ============================================================================ contact loops
+# The narrow-phase kernels of the other solver modules, resolved once at import. Until a module
+# exists the engine refuses scenes that need it (see `solver.engine`), and the kernels that would
+# call a stand-in are not cached (a cached kernel would keep the stand-in after the real module
+# lands: Numba's cache only watches the file of the cached function itself).
+try:  # pragma: no cover - depends on the other helpers' modules
+    from solver.contact import _pp_contact
+
+    HAVE_PP_CONTACT = True
+except Exception:  # noqa: BLE001 - missing or mid-edit module: fall back to the refusal path
+    HAVE_PP_CONTACT = False
+
+    @njit(cache=False, fastmath=FASTMATH)
+    def _pp_contact(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j,
+                    method_id, tol, max_iter, warm):
+        return -1, 0.0, 1.0, 0.0, 0.0, 0.0
+
+try:  # pragma: no cover
+    from solver.walls import _wall_contact
+
+    HAVE_WALL_CONTACT = True
+except Exception:  # noqa: BLE001
+    HAVE_WALL_CONTACT = False
+
+    @njit(cache=False, fastmath=FASTMATH)
+    def _wall_contact(x, y, th, A, B, n1, n2, kind, params, tol, max_iter, warm):
+        return -1, 0.0, 1.0, 0.0, 0.0, 0.0
+
+EXT_CACHE = CACHE and HAVE_PP_CONTACT and HAVE_WALL_CONTACT
+
+from solver.broadphase import _arc_closest, _seg_closest  # noqa: E402
+
+# per-entry result codes of the contact loops
+CODE_APART = 0
+CODE_CONTACT = 1
+CODE_FALLBACK = 2
+CODE_FAILED = 3
+CODE_DEEP = 4
+CODE_TUNNEL = 5
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _wall_side(kind, params, x, y):
+    """Side (+1 / -1) of a point relative to a wall curve, 0 where the foot of the point is off the
+    wall's span (past a segment end or outside an arc's angles): used to detect tunnelling."""
+    if kind == 0:
+        ex = params[2] - params[0]
+        ey = params[3] - params[1]
+        qx = x - params[0]
+        qy = y - params[1]
+        l2 = ex * ex + ey * ey
+        s = (qx * ex + qy * ey) / l2 if l2 > 0.0 else -1.0
+        if s <= 0.0 or s >= 1.0:
+            return 0.0
+        return 1.0 if ex * qy - ey * qx >= 0.0 else -1.0
+    if kind == 1:
+        dx = x - params[0]
+        dy = y - params[1]
+        a = math.atan2(dy, dx)
+        d = (a - params[3]) % (2.0 * math.pi)
+        if d >= params[4] - params[3]:
+            return 0.0
+        return 1.0 if dx * dx + dy * dy >= params[2] * params[2] else -1.0
+    # elliptic arc: eccentric anomaly of the point's direction in the ellipse frame
+    mx = params[2]
+    my = params[3]
+    a = math.sqrt(mx * mx + my * my)
+    b = params[4] * a
+    if a <= 0.0 or b <= 0.0:
+        return 0.0
+    c = mx / a
+    s = my / a
+    dx = x - params[0]
+    dy = y - params[1]
+    u = c * dx + s * dy
+    v = -s * dx + c * dy
+    t = math.atan2(v / b, u / a)
+    d = (t - params[5]) % (2.0 * math.pi)
+    if d >= params[6] - params[5]:
+        return 0.0
+    return 1.0 if (u / a) ** 2 + (v / b) ** 2 >= 1.0 else -1.0
+
+
+@njit(cache=EXT_CACHE, fastmath=FASTMATH)
+def _pair_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, alive, minsemi,
+               aabb, start, nj, hist, warm, ef, ecode, frc, trq, direct, kn, kt, zeta, mu, mur,
+               law, method_id, tol, max_iter, dt, hist_dt, discs_only, has_roll, deep_frac):
+    """Contact forces of the pair-list rows lo <= i < hi.
+
+    direct = True (one thread): the force on i (+f) and j (-f) and both torques are added to
+    frc (n, 2) [N] / trq (n,) [N m] at once. direct = False (prange blocks, each owning its rows):
+    they are written per entry to ef (cap, 5) [F_x on i N, F_y on i N, torque on i N m, torque
+    on j N m, overlap m] for the serial `_gather_pairs`. Always: ecode (cap,) int8 CODE_*, the
+    tangential springs hist (cap, 2) [m] and the narrow-phase warm starts warm (cap, 4).
+    Discs (A = B, n1 = n2 = 2) use the analytic path (overlap r_i + r_j - d, normal along the
+    centre line, point = the midpoint of the chord of the two circles) and cache their
+    entry-constant dashpot coefficient c_n in warm[e, 0] (a disc pair never uses warm starts);
+    a scene of only discs (discs_only) never reaches the superellipse kernel.
+    Returns (contacts, fallbacks, failures, deep_i, deep_j, deep_overlap) with deep_i = -1 when
+    no overlap exceeded deep_frac x the smaller semi-axis.
+    """
+    ncont = 0
+    nfb = 0
+    nfail = 0
+    bad_i = -1
+    bad_j = -1
+    bad_d = 0.0
+    for i in range(lo, hi):
+        e0 = start[i]
+        e1 = start[i + 1]
+        if alive[i] == 0:
+            for e in range(e0, e1):
+                ecode[e] = 0
+            continue
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        ri = rb[i]
+        for e in range(e0, e1):
+            j = nj[e]
+            if alive[j] == 0:
+                ecode[e] = 0
+                continue
+            dx = pos[j, 0] - xi
+            dy = pos[j, 1] - yi
+            d2 = dx * dx + dy * dy
+            rj = rb[j]
+            rs = ri + rj
+            if d2 >= rs * rs:
+                ecode[e] = 0
+                if hist[e, 0] != 0.0 or hist[e, 1] != 0.0:
+                    hist[e, 0] = 0.0
+                    hist[e, 1] = 0.0
+                continue
+            code = 1
+            disc_pair = discs_only or (isdisc[i] != 0 and isdisc[j] != 0)
+            if disc_pair:
+                d = math.sqrt(d2)
+                if d <= 0.0:
+                    ecode[e] = 3
+                    nfail += 1
+                    continue
+                delta = rs - d
+                inv_d = 1.0 / d
+                nx = dx * inv_d
+                ny = dy * inv_d
+                a = 0.5 * (d + (ri * ri - rj * rj) * inv_d)
+                px = xi + a * nx
+                py = yi + a * ny
+            else:
+                if abs(dx) >= aabb[i, 0] + aabb[j, 0] or abs(dy) >= aabb[i, 1] + aabb[j, 1]:
+                    ecode[e] = 0
+                    warm[e, 2] = 0.0
+                    if hist[e, 0] != 0.0 or hist[e, 1] != 0.0:
+                        hist[e, 0] = 0.0
+                        hist[e, 1] = 0.0
+                    continue
+                code, delta, nx, ny, px, py = _pp_contact(
+                    xi, yi, th[i], shape[i, 0], shape[i, 1], shape[i, 2], shape[i, 3],
+                    pos[j, 0], pos[j, 1], th[j], shape[j, 0], shape[j, 1], shape[j, 2], shape[j, 3],
+                    method_id, tol, max_iter, warm[e])
+                if code == 0:
+                    ecode[e] = 0
+                    hist[e, 0] = 0.0
+                    hist[e, 1] = 0.0
+                    continue
+                if code < 0:
+                    ecode[e] = 3
+                    nfail += 1
+                    continue
+                if code == 2:
+                    nfb += 1
+            rix = px - xi
+            riy = py - yi
+            rjx = px - pos[j, 0]
+            rjy = py - pos[j, 1]
+            vrx = (vel[i, 0] - om[i] * riy) - (vel[j, 0] - om[j] * rjy)
+            vry = (vel[i, 1] + om[i] * rix) - (vel[j, 1] + om[j] * rjx)
+            vn = vrx * nx + vry * ny
+            ma = mat[i]
+            mb = mat[j]
+            if law == 0 and disc_pair:
+                cn = warm[e, 0]
+                if cn == 0.0:
+                    mi = mass[i]
+                    mj = mass[j]
+                    cn = 2.0 * zeta[ma, mb] * math.sqrt(kn[ma, mb] * (mi * mj / (mi + mj)))
+                    warm[e, 0] = cn
+                fn = kn[ma, mb] * delta + cn * vn
+            else:
+                mi = mass[i]
+                mj = mass[j]
+                fn, cn = normal_force(law, delta, vn, kn[ma, mb], zeta[ma, mb], mi * mj / (mi + mj))
+            vtx = vrx - vn * nx
+            vty = vry - vn * ny
+            ftx, fty, ux, uy = tangential_force(hist[e, 0], hist[e, 1], nx, ny, vtx, vty, hist_dt,
+                                                kt[ma, mb], 0.5 * cn, mu[ma, mb], fn)
+            hist[e, 0] = ux
+            hist[e, 1] = uy
+            fx = -fn * nx + ftx
+            fy = -fn * ny + fty
+            ti = rix * fy - riy * fx
+            tj = rjy * fx - rjx * fy
+            if has_roll:
+                li = math.sqrt(rix * rix + riy * riy)
+                lj = math.sqrt(rjx * rjx + rjy * rjy)
+                rr = li * lj / (li + lj) if li + lj > 0.0 else 0.0
+                ii = inertia[i]
+                ij = inertia[j]
+                tr = rolling_torque(mur[ma, mb], fn, rr, om[i] - om[j], ii * ij / (ii + ij), dt)
+                ti += tr
+                tj -= tr
+            if direct:
+                frc[i, 0] += fx
+                frc[i, 1] += fy
+                frc[j, 0] -= fx
+                frc[j, 1] -= fy
+                trq[i] += ti
+                trq[j] += tj
+            else:
+                ef[e, 0] = fx
+                ef[e, 1] = fy
+                ef[e, 2] = ti
+                ef[e, 3] = tj
+                ef[e, 4] = delta
+            ncont += 1
+            lim = minsemi[i] if minsemi[i] < minsemi[j] else minsemi[j]
+            if delta > deep_frac * lim:
+                code = 4
+                if bad_i < 0:
+                    bad_i = i
+                    bad_j = j
+                    bad_d = delta
+            ecode[e] = code
+    return ncont, nfb, nfail, bad_i, bad_j, bad_d
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _gather_pairs(n, start, nj, ef, ecode, frc, trq):
+    """Serial scatter of the per-entry pair forces (parallel mode): +f on i, -f on j."""
+    for i in range(n):
+        for e in range(start[i], start[i + 1]):
+            code = ecode[e]
+            if code == 0 or code == 3:
+                continue
+            j = nj[e]
+            frc[i, 0] += ef[e, 0]
+            frc[i, 1] += ef[e, 1]
+            frc[j, 0] -= ef[e, 0]
+            frc[j, 1] -= ef[e, 1]
+            trq[i] += ef[e, 2]
+            trq[j] += ef[e, 3]
+
+
+@njit(cache=EXT_CACHE, fastmath=FASTMATH)
+def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, alive, minsemi,
+               wstart, ww, whist, wwarm, wcode, frc, trq, wall_kind, wall_params, wall_part,
+               wall_mat, part_center, ppose, pcs, pmoving, kn, kt, zeta, mu, mur, law, tol,
+               max_iter, dt, hist_dt, has_roll, deep_frac):
+    """Wall contact forces of live particles lo <= i < hi, ADDED to frc (n, 2) [N] and
+    trq (n,) [N m] (each row owned by one thread: no race).
+
+    The particle is transformed into its wall's part frame (x_l = R(-phi)(x - c - offset) + c,
+    theta_l = theta - phi), the contact found there (discs against segments and arcs: analytic
+    closest point; everything else: `solver.walls._wall_contact`), and the normal and point
+    rotated back. The wall velocity at the contact point, v_w = v_off + w x (p - c - offset),
+    enters the relative velocity. Updates wcode (cap,) CODE_*, whist (cap, 3) (spring [m, m] and
+    the side of the wall the centre is on, for the tunnelling check) and wwarm (cap, 4).
+    Returns (contacts, fallbacks, failures, power of the parts on the particles W,
+    bad_code (0, CODE_DEEP or CODE_TUNNEL), bad_i, bad_wall).
+    """
+    pw = 0.0
+    nc = 0
+    nfb = 0
+    nfail = 0
+    bad = 0
+    bad_i = -1
+    bad_w = -1
+    for i in range(lo, hi):
+        e0 = wstart[i]
+        e1 = wstart[i + 1]
+        if e0 == e1:
+            continue
+        if alive[i] == 0:
+            for e in range(e0, e1):
+                wcode[e] = 0
+            continue
+        x = pos[i, 0]
+        y = pos[i, 1]
+        for e in range(e0, e1):
+            w = ww[e]
+            p = wall_part[w]
+            kind = wall_kind[w]
+            cx = part_center[p, 0]
+            cy = part_center[p, 1]
+            mov = pmoving[p] != 0
+            if mov:
+                c = pcs[p, 0]
+                s = pcs[p, 1]
+                ux = x - cx - ppose[p, 1]
+                uy = y - cy - ppose[p, 2]
+                lx = c * ux + s * uy + cx
+                ly = -s * ux + c * uy + cy
+                lth = th[i] - ppose[p, 0]
+            else:
+                c = 1.0
+                s = 0.0
+                lx = x
+                ly = y
+                lth = th[i]
+            code = 1
+            if isdisc[i] != 0 and kind <= 1:
+                r = rb[i]
+                if kind == 0:
+                    qx, qy, sp = _seg_closest(lx, ly, wall_params[w, 0], wall_params[w, 1],
+                                              wall_params[w, 2], wall_params[w, 3])
+                else:
+                    qx, qy, inside = _arc_closest(lx, ly, wall_params[w, 0], wall_params[w, 1],
+                                                  wall_params[w, 2], wall_params[w, 3],
+                                                  wall_params[w, 4])
+                ddx = qx - lx
+                ddy = qy - ly
+                dd2 = ddx * ddx + ddy * ddy
+                plx = qx
+                ply = qy
+                if dd2 >= r * r:
+                    code = 0
+                    delta = 0.0
+                    nlx = 1.0
+                    nly = 0.0
+                elif dd2 <= 0.0:
+                    code = -1
+                    delta = 0.0
+                    nlx = 1.0
+                    nly = 0.0
+                else:
+                    d = math.sqrt(dd2)
+                    delta = r - d
+                    nlx = ddx / d
+                    nly = ddy / d
+            else:
+                code, delta, nlx, nly, plx, ply = _wall_contact(
+                    lx, ly, lth, shape[i, 0], shape[i, 1], shape[i, 2], shape[i, 3], kind,
+                    wall_params[w], tol, max_iter, wwarm[e])
+            if code == 0:
+                wcode[e] = 0
+                whist[e, 0] = 0.0
+                whist[e, 1] = 0.0
+                whist[e, 2] = 0.0
+                continue
+            if code < 0:
+                wcode[e] = 3
+                nfail += 1
+                continue
+            if code == 2:
+                nfb += 1
+            side = _wall_side(kind, wall_params[w], lx, ly)
+            if side == 0.0:
+                whist[e, 2] = 0.0
+            else:
+                if whist[e, 2] != 0.0 and side != whist[e, 2]:
+                    code = 5
+                whist[e, 2] = side
+            nx = c * nlx - s * nly
+            ny = s * nlx + c * nly
+            if mov:
+                px = c * (plx - cx) - s * (ply - cy) + cx + ppose[p, 1]
+                py = s * (plx - cx) + c * (ply - cy) + cy + ppose[p, 2]
+                wvx = ppose[p, 4] - ppose[p, 3] * (py - cy - ppose[p, 2])
+                wvy = ppose[p, 5] + ppose[p, 3] * (px - cx - ppose[p, 1])
+                wom = ppose[p, 3]
+            else:
+                px = plx
+                py = ply
+                wvx = 0.0
+                wvy = 0.0
+                wom = 0.0
+            rix = px - x
+            riy = py - y
+            vrx = vel[i, 0] - om[i] * riy - wvx
+            vry = vel[i, 1] + om[i] * rix - wvy
+            vn = vrx * nx + vry * ny
+            ma = mat[i]
+            mb = wall_mat[w]
+            fn, cn = normal_force(law, delta, vn, kn[ma, mb], zeta[ma, mb], mass[i])
+            vtx = vrx - vn * nx
+            vty = vry - vn * ny
+            ftx, fty, ux2, uy2 = tangential_force(whist[e, 0], whist[e, 1], nx, ny, vtx, vty,
+                                                  hist_dt, kt[ma, mb], 0.5 * cn, mu[ma, mb], fn)
+            whist[e, 0] = ux2
+            whist[e, 1] = uy2
+            gx = -fn * nx + ftx
+            gy = -fn * ny + fty
+            frc[i, 0] += gx
+            frc[i, 1] += gy
+            trq[i] += rix * gy - riy * gx
+            if has_roll:
+                rr = math.sqrt(rix * rix + riy * riy)
+                trq[i] += rolling_torque(mur[ma, mb], fn, rr, om[i] - wom, inertia[i], dt)
+            pw += gx * wvx + gy * wvy
+            nc += 1
+            if code == 5:
+                if bad == 0:
+                    bad = 5
+                    bad_i = i
+                    bad_w = w
+            elif delta > deep_frac * minsemi[i]:
+                code = 4
+                if bad == 0:
+                    bad = 4
+                    bad_i = i
+                    bad_w = w
+            wcode[e] = code
+    return nc, nfb, nfail, pw, bad, bad_i, bad_w
+

@@ -1,0 +1,176 @@
+"""Engine loop: resume, conservation of seeds, sensor timing, births, threads, neighbour lists."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from solver.broadphase import _build_pairs, pair_list_naive
+from solver.engine import simulate
+from solver.model import WALL_ARC, WALL_SEGMENT
+
+from test_engine_scenes import R, make_model
+
+BOX = [(WALL_SEGMENT, 0.0, 0.0, 0.06, 0.0), (WALL_SEGMENT, 0.0, 0.0, 0.0, 0.2),
+       (WALL_SEGMENT, 0.06, 0.0, 0.06, 0.2)]
+
+
+def _pile(n=24, shape=None, **kw):
+    pos = np.array([[0.006 + 0.0075 * (k % 7), 0.005 + 0.0075 * (k // 7)] for k in range(n)])
+    pos += np.random.default_rng(1).uniform(-5e-4, 5e-4, pos.shape)
+    theta = np.random.default_rng(2).uniform(0, np.pi, n)
+    return make_model(pos, shape=shape, theta=theta, walls=BOX, **kw)
+
+
+@pytest.mark.parametrize("shape", [None, [[0.0035, 0.0025, 3.0, 3.0]]], ids=["discs", "superellipses"])
+def test_resume_from_a_frame_is_bitwise_identical(shape):
+    m = _pile(shape=shape, duration=0.03, output_interval=0.005)
+    full = []
+    r_full = simulate(m, on_frame=full.append)
+    assert r_full.status == "finished"
+    part = []
+    calls = [0]
+
+    def stop():
+        calls[0] += 1
+        return calls[0] > 3  # stop after three chunks (t = 0.015 s)
+
+    r1 = simulate(m, on_frame=part.append, stop=stop)
+    assert r1.status == "interrupted" and part[-1].t == pytest.approx(0.015)
+    rest = []
+    r2 = simulate(m, on_frame=rest.append, resume=part[-1].state)
+    assert r2.status == "finished" and r2.steps == r_full.steps
+    assert rest[0].t > part[-1].t  # the resume point's frame is not repeated
+    a, b = full[-1], rest[-1]
+    for k in ("pos", "theta", "vel", "omega"):
+        assert np.array_equal(getattr(a, k), getattr(b, k)), k
+    assert r2.counters["rebuilds"] == r_full.counters["rebuilds"]
+
+
+def test_two_threads_give_the_same_result_as_one():
+    res = {}
+    for th in (1, 2):
+        frames = []
+        simulate(_pile(duration=0.01, threads=th), on_frame=frames.append,
+                 checkpoint_every_frame=False)
+        res[th] = frames[-1]
+    assert np.array_equal(res[1].pos, res[2].pos) and np.array_equal(res[1].omega, res[2].omega)
+
+
+def test_conservation_births_sensor_removal_and_domain_exit():
+    """Seeds born over time into a funnel-less drop: a removing sensor catches some, others leave
+    the domain sideways; born = alive + removed_sensor + left_domain at every frame."""
+    n = 30
+    x = np.where(np.arange(n) % 3 == 0, 0.05, 0.0)          # every third seed falls outside
+    pos = np.column_stack([x, np.full(n, 0.05)])
+    vel = np.column_stack([np.where(np.arange(n) % 3 == 0, 2.0, 0.0), np.full(n, -1.0)])
+    t_birth = np.arange(n) * 0.005                          # one seed every 5 ms at the same spot
+    m = make_model(pos, vel=vel, t_birth=t_birth, sensors=[(-0.02, 0.0, 0.02, 0.0)],
+                   sensor_remove=[True], domain=(-0.06, -0.5, 0.06, 0.2), duration=0.3,
+                   output_interval=0.01)
+    frames, events = [], []
+    res = simulate(m, on_frame=frames.append, on_events=events.extend)
+    assert res.status == "finished"
+    c = res.counters
+    assert c["born"] == n and c["removed_sensor"] > 0 and c["left_domain"] > 0
+    assert c["born"] == c["alive"] + c["removed_sensor"] + c["left_domain"]
+    for f in frames:
+        st = f.state["status"]
+        born = int((st != 0).sum())
+        assert born == int(f.alive.sum()) + int((st == 2).sum()) + int((st == 3).sum())
+        # seed k is born at its birth time or later (never earlier)
+        assert np.all(t_birth[st != 0] <= f.t + 1e-12)
+    assert len(events) == c["removed_sensor"]
+    assert all(e[7] == -1 for e in events)  # crossed downwards: to the right of (-0.02,0)->(0.02,0)
+
+
+def test_birth_waits_while_the_spot_is_occupied():
+    """Seed 1 is due at 1 ms on top of seed 0 (resting on the floor): it is born only once seed 0
+    has been pushed away... here seed 0 never moves, so seed 1 stays unborn."""
+    m = make_model([[0.0, R], [0.0, R + 0.5 * R]], t_birth=[0.0, 1e-3], walls=[BOX[0]],
+                   duration=0.01, output_interval=0.005)
+    frames = []
+    res = simulate(m, on_frame=frames.append)
+    assert res.status == "finished"
+    assert res.counters["born"] == 1 and not frames[-1].alive[1]
+    m2 = make_model([[0.0, R], [0.0, 4 * R]], t_birth=[0.0, 1e-3], walls=[BOX[0]],
+                    duration=0.01, output_interval=0.005)
+    res2 = simulate(m2)
+    assert res2.counters["born"] == 2
+
+
+def test_sensor_event_time_in_free_fall():
+    h = 0.1
+    m = make_model([[0.0, h]], sensors=[(-0.01, 0.0, 0.01, 0.0)], sensor_remove=[False],
+                   duration=0.2, output_interval=0.05, dt=1e-5)
+    events = []
+    res = simulate(m, on_events=events.extend)
+    assert len(events) == 1
+    t, particle, sensor, x, y, vx, vy, direction = events[0]
+    assert particle == 0 and sensor == 0 and direction == -1
+    assert t == pytest.approx(math.sqrt(2 * h / 9.81), abs=2e-5)
+    assert vy == pytest.approx(-math.sqrt(2 * 9.81 * h), rel=1e-3)
+    assert y == pytest.approx(0.0, abs=1e-12)
+    assert res.counters["removed_sensor"] == 0
+
+
+def test_neighbour_list_matches_naive_reference():
+    rng = np.random.default_rng(5)
+    n = 300
+    pos = rng.uniform(0, 0.1, (n, 2))
+    rb = rng.uniform(0.001, 0.003, n)
+    skin = 0.001
+    alive = np.ones(n, np.uint8)
+    cap = 20000
+    z = lambda *s: np.zeros(s)  # noqa: E731
+    ostart = np.zeros(n + 1, np.int64)
+    nstart = np.zeros(n + 1, np.int64)
+    nj = np.zeros(cap, np.int64)
+    cnt, need = _build_pairs(n, pos, rb, alive, skin, ostart, np.zeros(1, np.int64), z(1, 2),
+                             z(1, 4), nstart, nj, z(cap, 2), z(cap, 4))
+    got = sorted((i, int(nj[e])) for i in range(n) for e in range(nstart[i], nstart[i + 1]))
+    assert got == pair_list_naive(pos, rb, skin)
+    small = np.zeros(5, np.int64)
+    cnt2, need2 = _build_pairs(n, pos, rb, alive, skin, ostart, np.zeros(1, np.int64), z(1, 2),
+                               z(1, 4), nstart, small, z(5, 2), z(5, 4))
+    assert cnt2 == -1 and need2 == cnt  # overflow reports the size it needs
+
+
+def test_capacity_regrowth_keeps_every_contact():
+    """The engine starts with small lists and grows them x1.5 on overflow, rerunning the step:
+    the result is bitwise that of a run that had the room from the start (resumed from the
+    t = 0 frame, whose lists already have the grown capacity)."""
+    pos = np.array([[0.005 + 0.0062 * (k % 8), 0.0031 + 0.0062 * (k // 8)] for k in range(48)])
+    m = make_model(pos, walls=BOX, duration=0.01, output_interval=0.01)
+    frames = []
+    res = simulate(m, on_frame=frames.append)
+    assert res.counters["overflow_regrowths"] >= 1
+    assert frames[0].state["pair_cap"] > 64
+    again = []
+    res2 = simulate(m, on_frame=again.append, resume=frames[0].state)
+    assert res2.counters["overflow_regrowths"] == res.counters["overflow_regrowths"]  # carried
+    assert np.array_equal(again[-1].pos, frames[-1].pos)
+
+
+def test_seed_in_a_rotating_drum_stays_inside():
+    """Disc-arc path and moving-part frame: a seed in a full-circle drum rotating at 3 rad/s."""
+    m = make_model([[0.0, -0.02 + R + 1e-5]], walls=[(WALL_ARC, 0.0, 0.0, 0.02, 0.0, 2 * math.pi)],
+                   parts=[dict(motion=1, center=(0, 0), t=[0.0], omega=[3.0])], mu=0.8,
+                   duration=0.3, output_interval=0.1)
+    frames = []
+    res = simulate(m, on_frame=frames.append)
+    assert res.status == "finished", res.message
+    r = np.hypot(*frames[-1].pos[0])
+    assert r < 0.02 - 0.9 * R and r > 0.02 - 1.2 * R   # against the wall, inside the drum
+    # friction spins the seed up until it rolls on the moving wall without slipping: the slip
+    # velocity at the contact point, v + w_seed x (p - c) - W x p, vanishes (this needs the
+    # wall velocity at the contact point in the force law)
+    f = frames[-1]
+    c = f.pos[0]
+    p = c / np.hypot(*c) * 0.02
+    wall_v = 3.0 * np.array([-p[1], p[0]])
+    seed_v = f.vel[0] + f.omega[0] * np.array([-(p - c)[1], (p - c)[0]])
+    assert np.hypot(*(seed_v - wall_v)) < 0.05 * np.hypot(*wall_v)
+    assert f.omega[0] > 5.0
