@@ -271,10 +271,13 @@ def write_report(
         if anims.get("mp4"):
             media.append(f'<video controls loop muted playsinline src="{data_uri(anims["mp4"])}">'
                          "</video>")
-        if anims.get("gif"):
-            gif = f'<img class="anim" alt="animation (GIF)" src="{data_uri(anims["gif"])}">'
-            media.append(f"<details><summary>GIF version</summary>{gif}</details>"
-                         if anims.get("mp4") else gif)
+        if anims.get("gif") and anims.get("mp4"):
+            # The MP4 is embedded; the GIF of the same frames is ~10x larger, so it stays a file
+            # beside the page instead of making the page unwieldy to open or send.
+            media.append(f'<p class="note">The GIF version is {esc(Path(anims["gif"]).name)} '
+                         "beside this page.</p>")
+        elif anims.get("gif"):
+            media.append(f'<img class="anim" alt="animation (GIF)" src="{data_uri(anims["gif"])}">')
         media.append(f'<p class="note">{anims["frames"]} frames at {fps:g} fps; seeds drawn as '
                      "their superellipse outlines, coloured by "
                      f"{'speed' if color_by == 'speed' else 'seed kind'}.</p>")

@@ -671,7 +671,7 @@ def make_inner_cell_meter(
     wheel_diameter: float = 300.0,
     n_cells: int = 36,
     cell_shape: str = "slot",
-    cell_depth: float = 9.0,
+    cell_depth: float = 8.0,
     cell_width: float = 8.5,
     cell_fillet: float = 0.8,
     housing_clearance: float = 1.0,
@@ -679,7 +679,7 @@ def make_inner_cell_meter(
     guard_thickness: float = 4.0,
     window_start: float = 185.0,
     window_end: float = 240.0,
-    nose_length: float = 6.0,
+    nose_length: float = 8.0,
     outlet_width: float = 20.0,
     chute_length: float = 50.0,
     chute_taper: float = 2.0,
@@ -744,7 +744,7 @@ def make_inner_cell_meter(
              (window_start, window_end), "180 < window_start < window_end < 265 degrees "
              "(the lower left quarter, before the outlet at the bottom)")
     _require(nose_length >= guard_thickness, fn, "nose_length", nose_length,
-             f">= guard_thickness = {guard_thickness:.3g} mm")
+             f">= guard_thickness = {guard_thickness:.3g} mm (a wedge face at most 45 deg steep)")
     _require(0 <= chute_taper < 0.5 * outlet_width - 0.5 * cell_width, fn, "chute_taper",
              chute_taper, f"in [0, {0.5 * (outlet_width - cell_width):.3g}) mm")
     rc = r_out + housing_clearance
@@ -779,25 +779,29 @@ def make_inner_cell_meter(
     p_out0, p_out1 = r_go * _e(a0), r_go * _e(a1)
     p_in0, p_in1 = r_gi * _e(a0), r_gi * _e(a1)
     tan0 = _e(a0 + 90.0)
-    cap_via = r_gm * _e(a0) - 0.5 * guard_thickness * tan0
     mid = 0.5 * (a0 + a1)
-    _add_polyline(msp, [(p_in1, _bulge(p_in1, p_in0, origin, r_gi * _e(mid))),
-                        (p_in0, _bulge(p_in0, p_out0, r_gm * _e(a0), cap_via)),
-                        (p_out0, _bulge(p_out0, p_out1, origin, r_go * _e(mid))),
-                        (p_out1, 0.0)], closed=False, layer="HOPPER")
-    # the nose: a scraper whose tip lies at the guard's OUTER radius (next to the rim) and whose
-    # quarter-elliptic face slopes back to the inner corner. A seed protruding from a passing slot
-    # meets a face whose normal points into the chamber, so it is wiped inwards, off the rim; a
-    # nose pointed at mid-thickness would push it outwards into the slot and lock it there.
+    _add_polyline(msp, [(p_in1, _bulge(p_in1, p_in0, origin, r_gi * _e(mid))), (p_in0, 0.0)],
+                  closed=False, layer="HOPPER")
+    _add_polyline(msp, [(p_out0, _bulge(p_out0, p_out1, origin, r_go * _e(mid))), (p_out1, 0.0)],
+                  closed=False, layer="HOPPER")
+    # the cap at window_end: half an ellipse from the inner to the outer edge, bulging 1.5 x the
+    # half-thickness into the window (the rim moves away from it, so it only has to be smooth)
+    cap_len = 0.75 * guard_thickness
+    cap_major = cap_len * (-tan0)                        # point(t) = C - L cos t e_t + T/2 sin t e_r
+    cap_c = r_gm * _e(a0)
+    msp.add_ellipse((float(cap_c[0]), float(cap_c[1]), 0.0),
+                    major_axis=(float(cap_major[0]), float(cap_major[1]), 0.0),
+                    ratio=0.5 * guard_thickness / cap_len, start_param=1.5 * math.pi,
+                    end_param=0.5 * math.pi, dxfattribs={"layer": "HOPPER"})
+    # the nose: a straight scraper wedge whose tip lies at the guard's OUTER radius (next to the
+    # rim), nose_length ahead of the guard's end, and whose face slopes back to the inner corner.
+    # A seed protruding from a passing slot meets a face whose normal points mostly into the
+    # chamber (components T along the motion, L inwards), so it is wiped inwards, off the rim. A
+    # nose pointed at mid-thickness, or a face that is radial near the tip, squeezes such a seed
+    # against the slot's trailing wall and locks it there (the engine then stops on a deep overlap).
     e_t = _e(a1 + 90.0)                                 # into the window, against the rim's motion
     tip = p_out1 + nose_length * e_t
-    msp.add_line((float(p_out1[0]), float(p_out1[1]), 0.0), (float(tip[0]), float(tip[1]), 0.0),
-                 dxfattribs={"layer": "HOPPER"})
-    major = nose_length * e_t                           # point(t) = C + L cos t e_t - T sin t e_r
-    msp.add_ellipse((float(p_out1[0]), float(p_out1[1]), 0.0),
-                    major_axis=(float(major[0]), float(major[1]), 0.0),
-                    ratio=guard_thickness / nose_length, start_param=0.0,
-                    end_param=0.5 * math.pi, dxfattribs={"layer": "HOPPER"})
+    _add_polyline(msp, [(p_out1, 0.0), (tip, 0.0), (p_in1, 0.0)], closed=False, layer="HOPPER")
 
     # HOUSING: casing halves (right half drawn, left half mirrored) with the SPLINE chute wall
     housing = doc.blocks.new(HOUSING_HALF_BLOCK)

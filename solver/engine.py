@@ -54,7 +54,7 @@ def _purge_stale_kernel_caches() -> None:
 
     here = os.path.dirname(os.path.abspath(__file__))
     cache = os.path.join(here, "__pycache__")
-    if numba.config.CACHE_DIR or not os.path.isdir(cache):
+    if numba.config.CACHE_DIR:
         return
     h = hashlib.sha256()
     for path in sorted(glob.glob(os.path.join(here, "*.py"))):
@@ -62,6 +62,16 @@ def _purge_stale_kernel_caches() -> None:
             h.update(os.path.basename(path).encode() + b"\0" + fh.read())
     digest = h.hexdigest()
     stamp = os.path.join(cache, "solver-sources.sha256")
+    if not glob.glob(os.path.join(cache, "*.nbi")):
+        # nothing cached yet (a fresh clone): stamp the sources now, so the caches this process
+        # writes are not taken for stale ones by the next process
+        try:
+            os.makedirs(cache, exist_ok=True)
+            with open(stamp, "w") as fh:
+                fh.write(digest)
+        except OSError:
+            pass
+        return
     try:
         with open(stamp) as fh:
             if fh.read().strip() == digest:

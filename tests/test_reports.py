@@ -59,12 +59,13 @@ def test_report_holds_every_section_self_contained(tmp_path):
     for sid in SECTIONS:
         assert f'id="{sid}"' in html
     _assert_self_contained(html)
-    # the animation is embedded as MP4 video and GIF image, and decodes to the 4 frames
+    # the animation is embedded as MP4 video, which decodes to the 4 frames; the GIF (~10x larger)
+    # stays a file beside the page and is named there
     mp4 = re.search(r'<video[^>]*src="data:video/mp4;base64,([^"]+)"', html)
-    gif = re.search(r'src="data:image/gif;base64,([^"]+)"', html)
-    assert mp4 and gif
-    frames = iio3.imread(base64.b64decode(gif.group(1)), index=None, extension=".gif")
+    assert mp4 and 'src="data:image/gif' not in html and "animation.gif" in html
+    frames = iio3.imread(base64.b64decode(mp4.group(1)), index=None, extension=".mp4")
     assert len(frames) == 4
+    assert len(iio3.imread(run / "animation.gif", index=None)) == 4
     assert len(re.findall(r'src="data:image/png;base64,', html)) == 4
     # the statistics on the page are those of stats.json: spacings 1 1 0.2 0.8 2 1 1 Xr →
     # multiples 1/7, miss 1/7, QFI 5/7

@@ -372,10 +372,10 @@ def test_inner_parameters_move_the_geometry(tmp_path):
     assert np.hypot(*np.vstack(curves["HOUSING"]).T).min() == pytest.approx(131.5, abs=1e-3)
     hopper_r = np.hypot(*np.vstack(curves["HOPPER"]).T)
     # guard clearance: the guard's outer arc sits at r_in - clearance; only the scraper nose's tip,
-    # 6 mm (nose_length) along the tangent from the arc's end, reaches out to hypot(r_go, 6)
+    # 8 mm (nose_length) along the tangent from the arc's end, reaches out to hypot(r_go, 6)
     r_go = 120.0 - 0.8
     assert np.sort(hopper_r)[-20] == pytest.approx(r_go, abs=1e-3)
-    assert hopper_r.max() == pytest.approx(math.hypot(r_go, 6.0), abs=1e-3)
+    assert hopper_r.max() == pytest.approx(math.hypot(r_go, 8.0), abs=1e-3)
     cells = [e for e, _ in flat_entities(doc.modelspace()) if e.dxftype() == "INSERT"
              and e.dxf.name == gen.CELL_BLOCK]
     assert len(cells) == 30
