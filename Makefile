@@ -25,8 +25,11 @@ demo: $(VENV)/.installed
 	$(BIN)/seedsim --version
 	PATH="$(CURDIR)/$(BIN):$$PATH" bash samples/demo.sh
 
+# pytest's exit code is kept in .venv/.pytest-rc so that .ci/run can exit with it (make itself
+# would turn any failure into 2).
 test: $(VENV)/.installed-test
-	$(BIN)/python -m pytest -q
+	@rm -f $(VENV)/.pytest-rc
+	$(BIN)/python -m pytest -q; rc=$$?; echo $$rc > $(VENV)/.pytest-rc; exit $$rc
 
 samples: venv
 	$(BIN)/python -m samples.generate
