@@ -833,6 +833,11 @@ def make_inner_cell_meter(
 
 SAMPLES = {
     "inner_cell_meter.dxf": (make_inner_cell_meter, {}),
+    # the same drum with slots sized for maize (10.7 x 7.1 mm kernels standing radially) and wheat
+    # (6.9 x 3.3 mm grains standing radially): each slot holds one seed fully, so a second one can
+    # never be more than half inside a full slot, and the scraper wedge always wipes it inwards
+    "inner_cell_meter_maize.dxf": (make_inner_cell_meter, {"cell_width": 7.8, "cell_depth": 10.0}),
+    "inner_cell_meter_wheat.dxf": (make_inner_cell_meter, {"cell_width": 4.2, "cell_depth": 6.2}),
     "outer_cell_wheel_a.dxf": (make_outer_cell_wheel, {}),
     "outer_cell_wheel_b.dxf": (make_outer_cell_wheel, {"wheel_diameter": 140.0}),
 }
