@@ -833,10 +833,14 @@ def make_inner_cell_meter(
 
 SAMPLES = {
     "inner_cell_meter.dxf": (make_inner_cell_meter, {}),
-    # the same drum with slots sized for maize (10.7 x 7.1 mm kernels standing radially) and wheat
-    # (6.9 x 3.3 mm grains standing radially): each slot holds one seed fully, so a second one can
-    # never be more than half inside a full slot, and the scraper wedge always wipes it inwards
-    "inner_cell_meter_maize.dxf": (make_inner_cell_meter, {"cell_width": 7.8, "cell_depth": 10.0}),
+    # the same drum with slots sized for maize (10.7 x 7.1 mm kernels standing radially, and an
+    # outlet wide enough for a 10.7 mm kernel to drop clear of its slot before the outlet's far
+    # edge arrives: 32 mm at 0.47 m/s rim speed is 68 ms, a 10.7 mm fall takes 47 ms) and wheat
+    # (6.9 x 3.3 mm grains standing radially): each slot holds one seed fully, so a second one
+    # can never be more than half inside a full slot, and the scraper wedge wipes it inwards.
+    # (Wheat slots a grain fills lying down, 7.6 x 3.1 mm, squeezed grains against each other.)
+    "inner_cell_meter_maize.dxf": (make_inner_cell_meter, {"cell_width": 7.8, "cell_depth": 10.0,
+                                                           "outlet_width": 32.0}),
     "inner_cell_meter_wheat.dxf": (make_inner_cell_meter, {"cell_width": 4.2, "cell_depth": 6.2}),
     "outer_cell_wheel_a.dxf": (make_outer_cell_wheel, {}),
     "outer_cell_wheel_b.dxf": (make_outer_cell_wheel, {"wheel_diameter": 140.0}),
