@@ -340,7 +340,9 @@ def _print_rows(rows: list, as_json: bool) -> None:
     if not rows:
         typer.echo("(no rows)")
         return
-    keys = list(rows[0].keys())
+    keys: list = []
+    for r in rows:  # the union of the rows' keys, in first-seen order
+        keys += [k for k in r if k not in keys]
 
     def fmt(v):
         if isinstance(v, float):
