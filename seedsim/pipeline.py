@@ -145,6 +145,8 @@ class _Progress:
     def update(self, t: float, alive: int, steps: int) -> None:
         if self._bar is None:
             return
+        if steps == 0:  # the first frame: time the rate from here, after kernel loading
+            self._t0 = time.perf_counter()
         elapsed = max(time.perf_counter() - self._t0, 1e-9)
         self._bar.update(self._task, completed=min(t, self.duration), t=t, alive=alive,
                          sps=steps / elapsed)
@@ -254,15 +256,18 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
         )
 
     t_wall = time.perf_counter()
-    steps_seen = [0]
+    steps_seen = [-1]
 
     def on_frame(frame):
         writer.append_frame(frame.t, frame.pos, frame.theta, frame.vel, frame.omega, frame.alive,
                             frame.part_angle, frame.part_offset)
         if getattr(frame, "state", None) is not None:
             writer.save_checkpoint(frame.state)
-        steps_seen[0] = int(getattr(frame, "step", steps_seen[0]))
-        progress.update(float(frame.t), int(frame.alive.sum()), steps_seen[0])
+        step = getattr(frame, "step", None)  # frames carry t; the step count follows from dt
+        step = int(step) if step is not None else int(round(float(frame.t) / model.dt))
+        if steps_seen[0] < 0:
+            steps_seen[0] = step  # a resumed run: rate from the steps this process made
+        progress.update(float(frame.t), int(frame.alive.sum()), step - steps_seen[0])
 
     def on_events(rows):
         writer.append_events(rows)
