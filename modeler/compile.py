@@ -303,6 +303,11 @@ def compile_scene(scene: Scene):
     kn_dt = kn_max
     if normal_law == NORMAL_LAWS["hertz"]:
         kn_dt = hertz_stiffness(kn_max, HERTZ_MAX_OVERLAP * float(placed.shape[:, :2].min()))
+    elif normal_law == NORMAL_LAWS["area"]:
+        # the area law is stiffer along flat faces; the engine checks dt against this same bound
+        from solver.timestep import area_law_stiffness
+
+        kn_dt = max(kn_max, area_law_stiffness(placed.shape, kn_max))
     limit = stable_dt(placed.shape, mass, inertia, kn_dt, safety=DT_SAFETY)
     if run.dt == "auto":
         dt = stable_dt(placed.shape, mass, inertia, kn_dt,

@@ -106,7 +106,7 @@ from solver.motion import _part_pose, prepare_motion
 from solver.sensors import EV_COLS, _end_of_step
 from solver.state import (COUNTER_NAMES, N_COUNTERS, STATUS_ALIVE, STATUS_LEFT_DOMAIN,
                           STATUS_REMOVED_SENSOR, STATUS_UNBORN, Frame, Lists, Live, Result)
-from solver.timestep import check_dt, hertz_stiffness
+from solver.timestep import area_law_stiffness, check_dt, hertz_stiffness
 
 __all__ = [
     "simulate",
@@ -475,10 +475,6 @@ class _Setup:
             raise SolverError(f"Model.material / wall_material: expected indices in [0, {M})")
         if m.normal_law not in (NORMAL_LINEAR, NORMAL_HERTZ, NORMAL_AREA):
             raise SolverError(f"Model.normal_law = {m.normal_law}: expected 0, 1 or 2")
-        if m.normal_law == NORMAL_AREA:
-            raise SolverError("Model.normal_law = NORMAL_AREA is not available in the engine yet "
-                              "(solver.contact._overlap_area is not wired into the contact loop); "
-                              "use NORMAL_LINEAR (0) or NORMAL_HERTZ (1)")
         self.model = m
         self.dt = float(m.dt)
         self.isdisc = ((shape[:, 0] == shape[:, 1]) & (shape[:, 2] == 2.0)
@@ -552,6 +548,8 @@ class _Setup:
         if kn_max > 0 and N:
             if m.normal_law == NORMAL_HERTZ:
                 kn_max = hertz_stiffness(kn_max, DEEP_OVERLAP_FRACTION * float(self.props["minsemi"].min()))
+            elif m.normal_law == NORMAL_AREA:
+                kn_max = area_law_stiffness(shape, kn_max)
             self.dt_limit = check_dt(self.dt, shape, mass, inertia, kn_max)
         else:
             self.dt_limit = math.inf

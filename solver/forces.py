@@ -23,10 +23,40 @@ Normal laws (`normal_force`, id = `solver.model.NORMAL_*`):
             \\quad S_n = \\tfrac32 k \\delta^{1/2}
 
   (the restitution is then close to, not exactly, e).
-* NORMAL_AREA (force from the overlap-area potential, research brief §0.1) is NOT available in
-  the engine yet: `solver.engine.simulate` refuses it with a SolverError. The kernel
-  `solver.contact._overlap_area` exists, but wiring it in (its own warm-start slot next to the
-  narrow phase's, a wall counterpart, the stiffness scale for the time-step check) is left open.
+* NORMAL_AREA (force from the overlap-area potential; research brief superellipse-dem.md §0.1,
+  Feng, Han & Owen 2012, "Energy-conserving contact interaction models for arbitrarily shaped
+  discrete elements", CMAME 205-208:169-177, whose 2D polygon law is this one for U = U(A)):
+
+  .. math:: U = \\tfrac12 k_A A_{ov}^2,\\quad
+            \\mathbf F_i = -\\frac{\\partial U}{\\partial \\mathbf x_i} = -k_A A_{ov} L\\,\\mathbf n,
+            \\quad F_n = k_A A_{ov} L + c_n v_n
+
+  with A_ov the lens area and L = |AB| the chord between the two boundary crossings A, B, the
+  normal n perpendicular to AB (from i to j) and the force applied at the chord midpoint m. This
+  is exactly -grad U: dA/dx_j = -L n (the outward normals of i's arc inside j integrate to the
+  rotated chord) and dA/dtheta_i = (|A - c_i|^2 - |B - c_i|^2) / 2 = -(B - A).(m - c_i), which is
+  the moment of L n at m (tested by finite differences of U in tests/test_area_law.py).
+  Stiffness `area_stiffness`: k_A [N/m^3] = 3 k_n / (16 R* delta_ref), from the small-overlap
+  lens of two discs (A_ov = (4/3) sqrt(2R*) delta^{3/2}, L = 2 sqrt(2 R* delta), so
+  F = (16/3) k_A R* delta^2): the area law gives the linear law's force k_n delta at the reference
+  overlap delta_ref = AREA_REF_FRACTION x the smaller semi-axis of the pair (0.1 b, the modeler's
+  reference impact overlap EPS_IMPACT x width), with R* = r_i r_j / (r_i + r_j) of the
+  equal-area radii r = sqrt(area / pi). k_A is constant per pair, so the law is conservative.
+  Near round contacts the force grows as delta^2 (tangent stiffness 2 k_n at delta_ref); along
+  flat faces it is ~ k_A L^2 delta, stiffer than the linear law (the time step accounts for it,
+  `solver.timestep.area_stiffness`). Damping (`area_normal`): c_n = AREA_DAMPING zeta
+  sqrt(S_n m_eff) with the tangent stiffness S_n = (4/3) k_A L^2 (exact for round contacts) and
+  AREA_DAMPING = 1.75, fitted so that a round F ~ delta^2 contact reproduces the input
+  restitution within 2 % for e in [0.2, 1] (the analogue of the Hertz law's 2 sqrt(5/6)).
+  Walls (`_wall_rows`): against a SEGMENT the same law with A_ov the part of the particle beyond
+  the segment's line (`_halfplane_cap`: the two boundary crossings by a bracketed Newton from the
+  support point, the cap area by the same Gauss-Legendre sector integral as `_overlap_area`),
+  L the cut chord on the line, n the line's normal, the force at the chord midpoint, and
+  k_A = 3 k_n / (16 r_i delta_ref) (R* = r_i for a flat wall, `area_stiffness_wall`); exactly
+  -grad of U = k_A A^2 / 2 while both crossings lie on the segment. Where a crossing falls past
+  a segment end (a seed on a segment's end or a polyline corner), and against ARCS and ELLIPTIC
+  ARCS, the contact uses the LINEAR law on the wall overlap (not implemented for curves; the
+  switch at a segment end is not energy-consistent).
 
 Tangential law (`tangential_force`): Cundall-Strack incremental spring with Coulomb limit.
 The spring u (2,) [m] is carried per contact; each step it is first rotated into the current
@@ -45,6 +75,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from solver._jit import CACHE, FASTMATH
@@ -54,6 +85,14 @@ __all__ = [
     "linear_normal",
     "hertz_normal",
     "normal_force",
+    "AREA_REF_FRACTION",
+    "AREA_DAMPING",
+    "equivalent_radius",
+    "area_stiffness",
+    "area_normal",
+    "area_stiffness_wall",
+    "disc_lens",
+    "area_pair_force",
     "tangential_force",
     "rolling_torque",
 ]
@@ -102,9 +141,70 @@ def hertz_normal(delta, vn, k, zeta, meff):
     return k * delta * sd + cn * vn, cn
 
 
+AREA_REF_FRACTION = 0.1
+AREA_DAMPING = 1.75
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def equivalent_radius(A, B, n1, n2):
+    """Radius [m] of the disc with the superellipse's area,
+    r = sqrt(4AB Gamma(1+1/n1) Gamma(1+1/n2) / Gamma(1+1/n1+1/n2) / pi)."""
+    a = 4.0 * A * B * math.gamma(1.0 + 1.0 / n1) * math.gamma(1.0 + 1.0 / n2) \
+        / math.gamma(1.0 + 1.0 / n1 + 1.0 / n2)
+    return math.sqrt(a / math.pi)
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def area_stiffness(kn, ri, rj, bi, bj):
+    """Area-law stiffness k_A = 3 k_n / (16 R* delta_ref) [N/m^3] (module docstring).
+
+    Args: kn [N/m]; ri, rj [m] equal-area radii; bi, bj [m] smaller semi-axes.
+    """
+    rs = ri * rj / (ri + rj)
+    dref = AREA_REF_FRACTION * (bi if bi < bj else bj)
+    return 3.0 * kn / (16.0 * rs * dref)
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def area_stiffness_wall(kn, ri, bi):
+    """Area-law stiffness against a straight wall (R* = r_i): k_A = 3 k_n / (16 r_i delta_ref)
+    [N/m^3], delta_ref = AREA_REF_FRACTION b_i."""
+    return 3.0 * kn / (16.0 * ri * AREA_REF_FRACTION * bi)
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def area_normal(area, L, vn, ka, zeta, meff):
+    """Area-law normal force [N]: F_n = k_A A L + AREA_DAMPING zeta sqrt((4/3) k_A L^2 m_eff) v_n.
+
+    Args: area [m^2] lens area; L [m] chord; vn [m/s]; ka [N/m^3]; zeta [-]; meff [kg].
+    Returns: (F_n [N], c_n [N s/m]).
+    """
+    cn = AREA_DAMPING * zeta * math.sqrt(4.0 / 3.0 * ka * meff) * L
+    return ka * area * L + cn * vn, cn
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def disc_lens(ri, rj, d):
+    """Lens area [m^2] and common-chord length [m] of two circles at centre distance d."""
+    if d >= ri + rj:
+        return 0.0, 0.0
+    if d <= abs(ri - rj):
+        r = ri if ri < rj else rj
+        return math.pi * r * r, 0.0
+    ca = (d * d + ri * ri - rj * rj) / (2.0 * d * ri)
+    cb = (d * d + rj * rj - ri * ri) / (2.0 * d * rj)
+    ca = min(1.0, max(-1.0, ca))
+    cb = min(1.0, max(-1.0, cb))
+    ga = math.acos(ca)
+    gb = math.acos(cb)
+    area = ri * ri * (ga - ca * math.sqrt(1.0 - ca * ca)) + rj * rj * (gb - cb * math.sqrt(1.0 - cb * cb))
+    return area, 2.0 * ri * math.sin(ga)
+
+
 @njit(cache=CACHE, fastmath=FASTMATH)
 def normal_force(law, delta, vn, kn, zeta, meff):
-    """Switch over the normal laws (law = NORMAL_LINEAR 0 or NORMAL_HERTZ 1). Returns (F_n, c_n)."""
+    """Switch over the depth laws (law = NORMAL_LINEAR 0 or NORMAL_HERTZ 1; any other id, e.g.
+    NORMAL_AREA at a wall, is the linear law). Returns (F_n, c_n)."""
     if law == 1:
         return hertz_normal(delta, vn, kn, zeta, meff)
     return linear_normal(delta, vn, kn, zeta, meff)
@@ -181,11 +281,16 @@ def rolling_torque(mur, fn, rroll, wrel, ieff, dt):
 # call a stand-in are not cached (a cached kernel would keep the stand-in after the real module
 # lands: Numba's cache only watches the file of the cached function itself).
 try:  # pragma: no cover - depends on the other helpers' modules
-    from solver.contact import _pp_contact
+    from solver.contact import _overlap_area, _pp_contact
 
     HAVE_PP_CONTACT = True
 except Exception:  # noqa: BLE001 - missing or mid-edit module: fall back to the refusal path
     HAVE_PP_CONTACT = False
+
+    @njit(cache=False, fastmath=FASTMATH)
+    def _overlap_area(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, tol, max_iter,
+                      warm):
+        return -1, 0.0, 0.0
 
     @njit(cache=False, fastmath=FASTMATH)
     def _pp_contact(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j,
@@ -206,6 +311,94 @@ except Exception:  # noqa: BLE001
 EXT_CACHE = CACHE and HAVE_PP_CONTACT and HAVE_WALL_CONTACT
 
 from solver.broadphase import _arc_closest, _seg_closest  # noqa: E402
+from solver.shapes import _support_local  # noqa: E402
+
+try:  # pragma: no cover
+    from solver.contact import _chart, _chart_inv, _kk, _sector
+except Exception:  # noqa: BLE001
+    @njit(cache=False, fastmath=FASTMATH)
+    def _chart(tau, A, B, n1, n2, k1, k2):
+        return 0.0, 0.0, 0.0, 0.0
+
+    @njit(cache=False, fastmath=FASTMATH)
+    def _chart_inv(lx, ly, A, B, n1, n2, k1, k2):
+        return 0.0
+
+    @njit(cache=False, fastmath=FASTMATH)
+    def _kk(n1, n2):
+        return 1.0, 1.0
+
+    @njit(cache=False, fastmath=FASTMATH)
+    def _sector(ta, tb, A, B, n1, n2, k1, k2):
+        return 0.0
+
+
+@njit(cache=EXT_CACHE, fastmath=FASTMATH)
+def _cap_root(t_in, t_out, g0, ux, uy, A, B, n1, n2, k1, k2, scale, tol, max_iter):
+    """Root of g(tau) = l(tau).u + g0 between t_in (g > 0) and t_out (g < 0): Newton kept in the
+    bracket, bisection when it leaves it or stalls; stops at |g| <= tol * scale."""
+    a = t_in
+    b = t_out
+    t = 0.5 * (a + b)
+    for _ in range(max_iter + 60):
+        x, y, dx, dy = _chart(t, A, B, n1, n2, k1, k2)
+        g = x * ux + y * uy + g0
+        if abs(g) <= tol * scale:
+            return t, True
+        if g > 0.0:
+            a = t
+        else:
+            b = t
+        dg = dx * ux + dy * uy
+        tn = t - g / dg if dg != 0.0 else 0.5 * (a + b)
+        if not ((tn - a) * (tn - b) < 0.0):
+            tn = 0.5 * (a + b)
+        if tn == t:
+            return t, True
+        t = tn
+    return t, False
+
+
+@njit(cache=EXT_CACHE, fastmath=FASTMATH)
+def _halfplane_cap(x, y, th, A, B, n1, n2, ox, oy, nx, ny, tol, max_iter):
+    """The part of a posed superellipse beyond the line through o with unit normal n (n points
+    from the particle's centre to the line; the region is (p - o).n >= 0).
+
+    Returns (code, area [m^2], chord L [m], ax, ay, bx, by): code 0 apart, 1 ok, -1 no
+    convergence; A, B the boundary crossings in CCW order of the particle's arc beyond the line.
+    """
+    c = math.cos(th)
+    s = math.sin(th)
+    ux = c * nx + s * ny  # n in the local frame
+    uy = -s * nx + c * ny
+    g0 = (x - ox) * nx + (y - oy) * ny
+    lx, ly, h = _support_local(A, B, n1, n2, ux, uy)
+    if h + g0 <= 0.0:
+        return 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    if g0 - h >= 0.0:
+        return -1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0  # the whole particle is beyond the line
+    k1, k2 = _kk(n1, n2)
+    ts = _chart_inv(lx, ly, A, B, n1, n2, k1, k2)
+    scale = A if A > B else B
+    # the chart is centrally symmetric: l(tau + 2) = -l(tau) is the minimum of l.u
+    ta, oka = _cap_root(ts, ts - 2.0, g0, ux, uy, A, B, n1, n2, k1, k2, scale, tol, max_iter)
+    tb, okb = _cap_root(ts, ts + 2.0, g0, ux, uy, A, B, n1, n2, k1, k2, scale, tol, max_iter)
+    if not (oka and okb):
+        return -1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    if tb <= ta:
+        return 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    lax, lay, _, _ = _chart(ta, A, B, n1, n2, k1, k2)
+    lbx, lby, _, _ = _chart(tb, A, B, n1, n2, k1, k2)
+    ax = x + c * lax - s * lay
+    ay = y + s * lax + c * lay
+    bx = x + c * lbx - s * lby
+    by = y + s * lbx + c * lby
+    mx = 0.5 * (ax + bx)
+    my = 0.5 * (ay + by)
+    sh = math.floor(ta / 4.0) * 4.0
+    area = _sector(ta - sh, tb - sh, A, B, n1, n2, k1, k2) \
+        + 0.5 * ((x - mx) * (by - ay) - (y - my) * (bx - ax))
+    return 1, area, math.hypot(bx - ax, by - ay), ax, ay, bx, by
 
 # per-entry result codes of the contact loops
 CODE_APART = 0
@@ -282,6 +475,7 @@ def _pair_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
     bad_i = -1
     bad_j = -1
     bad_d = 0.0
+    aw = np.zeros(4)  # cold scratch warm start of _overlap_area (NORMAL_AREA)
     for i in range(lo, hi):
         e0 = start[i]
         e1 = start[i + 1]
@@ -310,6 +504,7 @@ def _pair_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
                 continue
             code = 1
             disc_pair = discs_only or (isdisc[i] != 0 and isdisc[j] != 0)
+            d = 0.0
             if disc_pair:
                 d = math.sqrt(d2)
                 if d <= 0.0:
@@ -355,7 +550,28 @@ def _pair_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
             vn = vrx * nx + vry * ny
             ma = mat[i]
             mb = mat[j]
-            if law == 0 and disc_pair:
+            if law == 2:
+                # area law: lens area and chord (the normal and point above are the chord's)
+                if disc_pair:
+                    ar, cl = disc_lens(ri, rj, d)
+                else:
+                    aw[2] = 0.0
+                    acode, ar, cl = _overlap_area(
+                        xi, yi, th[i], shape[i, 0], shape[i, 1], shape[i, 2], shape[i, 3],
+                        pos[j, 0], pos[j, 1], th[j], shape[j, 0], shape[j, 1], shape[j, 2],
+                        shape[j, 3], tol, max_iter, aw)
+                    if acode < 0:
+                        ecode[e] = 3
+                        nfail += 1
+                        continue
+                mi = mass[i]
+                mj = mass[j]
+                ka = area_stiffness(kn[ma, mb],
+                                    equivalent_radius(shape[i, 0], shape[i, 1], shape[i, 2], shape[i, 3]),
+                                    equivalent_radius(shape[j, 0], shape[j, 1], shape[j, 2], shape[j, 3]),
+                                    minsemi[i], minsemi[j])
+                fn, cn = area_normal(ar, cl, vn, ka, zeta[ma, mb], mi * mj / (mi + mj))
+            elif law == 0 and disc_pair:
                 cn = warm[e, 0]
                 if cn == 0.0:
                     mi = mass[i]
@@ -530,6 +746,39 @@ def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
                 continue
             if code == 2:
                 nfb += 1
+            use_area = False
+            ar = 0.0
+            cl = 0.0
+            if law == 2 and kind == 0:
+                # area law against the segment's line; used while both crossings lie on the span
+                sx0 = wall_params[w, 0]
+                sy0 = wall_params[w, 1]
+                ex = wall_params[w, 2] - sx0
+                ey = wall_params[w, 3] - sy0
+                el2 = ex * ex + ey * ey
+                if el2 > 0.0:
+                    el = math.sqrt(el2)
+                    hx = -ey / el
+                    hy = ex / el
+                    if (lx - sx0) * hx + (ly - sy0) * hy > 0.0:
+                        hx = -hx
+                        hy = -hy
+                    hc, ar, cl, cax, cay, cbx, cby = _halfplane_cap(
+                        lx, ly, lth, shape[i, 0], shape[i, 1], shape[i, 2], shape[i, 3], sx0, sy0,
+                        hx, hy, tol, max_iter)
+                    if hc == 0:
+                        use_area = True
+                        ar = 0.0
+                        cl = 0.0
+                    elif hc == 1:
+                        sa = ((cax - sx0) * ex + (cay - sy0) * ey) / el2
+                        sb = ((cbx - sx0) * ex + (cby - sy0) * ey) / el2
+                        if 0.0 <= sa <= 1.0 and 0.0 <= sb <= 1.0:
+                            use_area = True
+                            nlx = hx
+                            nly = hy
+                            plx = 0.5 * (cax + cbx)
+                            ply = 0.5 * (cay + cby)
             side = _wall_side(kind, wall_params[w], lx, ly)
             if side == 0.0:
                 whist[e, 2] = 0.0
@@ -558,7 +807,14 @@ def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
             vn = vrx * nx + vry * ny
             ma = mat[i]
             mb = wall_mat[w]
-            fn, cn = normal_force(law, delta, vn, kn[ma, mb], zeta[ma, mb], mass[i])
+            if use_area:
+                ka = area_stiffness_wall(
+                    kn[ma, mb], equivalent_radius(shape[i, 0], shape[i, 1], shape[i, 2], shape[i, 3]),
+                    minsemi[i])
+                fn, cn = area_normal(ar, cl, vn, ka, zeta[ma, mb], mass[i])
+            else:
+                # NORMAL_AREA (2) at arcs, elliptic arcs and segment ends: the linear law
+                fn, cn = normal_force(law, delta, vn, kn[ma, mb], zeta[ma, mb], mass[i])
             vtx = vrx - vn * nx
             vty = vry - vn * ny
             ftx, fty, ux2, uy2 = tangential_force(whist[e, 0], whist[e, 1], nx, ny, vtx, vty,
@@ -589,3 +845,80 @@ def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
             wcode[e] = code
     return nc, nfb, nfail, pw, bad, bad_i, bad_w
 
+
+
+# ============================================================================ area law, standalone
+@njit(cache=EXT_CACHE, fastmath=FASTMATH)
+def _area_force_many(pi, si_, pj, sj_, ka, method_id, tol, max_iter, code, out):
+    """Elastic area-law force of N pairs, exactly as the engine's contact loop computes it
+    (_pp_contact for the chord normal and midpoint, _overlap_area cold for A_ov and L; discs
+    analytic). out (N, 9): [F_x on i, F_y on i, torque on i, torque on j, A_ov, L, n_x, n_y, U]."""
+    warm = np.zeros(4)
+    aw = np.zeros(4)
+    for k in range(pi.shape[0]):
+        xi = pi[k, 0]
+        yi = pi[k, 1]
+        xj = pj[k, 0]
+        yj = pj[k, 1]
+        isd = (si_[k, 0] == si_[k, 1] and si_[k, 2] == 2.0 and si_[k, 3] == 2.0
+               and sj_[k, 0] == sj_[k, 1] and sj_[k, 2] == 2.0 and sj_[k, 3] == 2.0)
+        warm[2] = 0.0
+        c, delta, nx, ny, px, py = _pp_contact(
+            xi, yi, pi[k, 2], si_[k, 0], si_[k, 1], si_[k, 2], si_[k, 3],
+            xj, yj, pj[k, 2], sj_[k, 0], sj_[k, 1], sj_[k, 2], sj_[k, 3], method_id, tol, max_iter, warm)
+        code[k] = c
+        for q in range(9):
+            out[k, q] = 0.0
+        if c <= 0:
+            continue
+        if isd:
+            ar, cl = disc_lens(si_[k, 0], sj_[k, 0], math.hypot(xj - xi, yj - yi))
+        else:
+            aw[2] = 0.0
+            ac, ar, cl = _overlap_area(
+                xi, yi, pi[k, 2], si_[k, 0], si_[k, 1], si_[k, 2], si_[k, 3],
+                xj, yj, pj[k, 2], sj_[k, 0], sj_[k, 1], sj_[k, 2], sj_[k, 3], tol, max_iter, aw)
+            if ac < 0:
+                code[k] = -1
+                continue
+        fn = ka[k] * ar * cl
+        fx = -fn * nx
+        fy = -fn * ny
+        out[k, 0] = fx
+        out[k, 1] = fy
+        out[k, 2] = (px - xi) * fy - (py - yi) * fx
+        out[k, 3] = -((px - xj) * fy - (py - yj) * fx)
+        out[k, 4] = ar
+        out[k, 5] = cl
+        out[k, 6] = nx
+        out[k, 7] = ny
+        out[k, 8] = 0.5 * ka[k] * ar * ar
+
+
+def area_pair_force(pose_i, shape_i, pose_j, shape_j, kn, *, method="intersection", tol=1e-10,
+                    max_iter=50):
+    """Elastic NORMAL_AREA force of N particle pairs as the engine applies it (no damping).
+
+    Args:
+        pose_i, pose_j: (N, 3) [x m, y m, theta rad]; shape_i, shape_j: (N, 4) or (4,)
+            [A m, B m, n1, n2]; kn: scalar or (N,) [N/m] linear-law stiffness of the pair's
+            materials (converted by `area_stiffness`); method, tol, max_iter: narrow phase.
+    Returns:
+        dict of (N,) / (N, 2) arrays: "code" (narrow-phase code), "force_i" [N] (force on i; on j
+        it is the opposite), "torque_i", "torque_j" [N m], "area" [m^2], "chord" [m], "normal",
+        "energy" U = k_A A^2 / 2 [J], "ka" [N/m^3].
+    """
+    from solver.contact import METHOD_IDS, _prepare
+
+    pi, si, pj, sj, n = _prepare(pose_i, shape_i, pose_j, shape_j)
+    knv = np.broadcast_to(np.asarray(kn, dtype=np.float64), (n,))
+    ka = np.empty(n)
+    for k in range(n):
+        ka[k] = area_stiffness(float(knv[k]), equivalent_radius(*si[k]), equivalent_radius(*sj[k]),
+                               min(si[k, 0], si[k, 1]), min(sj[k, 0], sj[k, 1]))
+    code = np.zeros(n, dtype=np.int64)
+    out = np.zeros((n, 9))
+    _area_force_many(pi, si, pj, sj, ka, int(METHOD_IDS[method]), float(tol), int(max_iter), code, out)
+    return {"code": code, "force_i": out[:, 0:2].copy(), "torque_i": out[:, 2].copy(),
+            "torque_j": out[:, 3].copy(), "area": out[:, 4].copy(), "chord": out[:, 5].copy(),
+            "normal": out[:, 6:8].copy(), "energy": out[:, 8].copy(), "ka": ka}

@@ -21,7 +21,12 @@ the peers' benchmark runs 26 steps per contact; a scene's `dt = "auto"` should u
 safety, e.g. `AUTO_SAFETY` = 0.05, i.e. 20 steps per contact).
 
 For the Hertz-type law (F = k delta^1.5) pass the tangent stiffness at the largest overlap the
-engine accepts (`hertz_stiffness`).
+engine accepts (`hertz_stiffness`). For the area law (NORMAL_AREA, F = k_A A_ov L, see
+`solver.forces`) pass `area_law_stiffness`: the tangent stiffness S = (4/3) k_A L^2 (exact for
+round contacts, an upper bound of k_A L^2 for flat ones) at the expected overlap delta_ref (the
+law's reference overlap, 0.1 x the smaller semi-axis) with the longest chord L any pair of the
+scene's shapes can have there, bounded by the shorter of the two caps of depth delta_ref
+(a cap of a convex body holds every lens chord at that depth).
 """
 
 from __future__ import annotations
@@ -40,6 +45,8 @@ __all__ = [
     "stable_dt",
     "check_dt",
     "hertz_stiffness",
+    "cap_chord",
+    "area_law_stiffness",
 ]
 
 DT_SAFETY = 0.2
@@ -99,6 +106,57 @@ def effective_mass(shape, mass, inertia) -> np.ndarray:
 def hertz_stiffness(k_hertz: float, delta_max: float) -> float:
     """Tangent stiffness dF/d delta = 1.5 k delta^0.5 [N/m] of F = k delta^1.5 at delta_max [m]."""
     return 1.5 * float(k_hertz) * math.sqrt(max(float(delta_max), 0.0))
+
+
+def cap_chord(shape, depth: float, n_dir: int = 180) -> float:
+    """Longest chord [m] of a cap of the given depth [m] cut off one superellipse, over all
+    directions (boundary sampled with 1024 points per quadrant, n_dir directions over pi)."""
+    a, b, n1, n2 = (float(v) for v in shape)
+    t = np.linspace(0.0, 0.5 * np.pi, 1024)
+    x = a * np.clip(np.cos(t), 0.0, 1.0) ** (2.0 / n1)
+    y = b * np.clip(np.sin(t), 0.0, 1.0) ** (2.0 / n2)
+    px = np.concatenate([x, -x, -x, x])
+    py = np.concatenate([y, y, -y, -y])
+    phi = np.linspace(0.0, np.pi, n_dir, endpoint=False)  # the shape is centrally symmetric
+    c = np.cos(phi)[:, None]
+    s = np.sin(phi)[:, None]
+    proj = px[None, :] * c + py[None, :] * s
+    perp = -px[None, :] * s + py[None, :] * c
+    sel = proj >= proj.max(axis=1, keepdims=True) - depth
+    hi = np.where(sel, perp, -np.inf).max(axis=1)
+    lo = np.where(sel, perp, np.inf).min(axis=1)
+    return float((hi - lo).max())
+
+
+def area_law_stiffness(shape, kn_max: float) -> float:
+    """Upper bound [N/m] of the area law's tangent stiffness at its reference overlap over every
+    pair of the scene's shapes (module docstring; k_A from `solver.forces.area_stiffness`).
+
+    For a pair (p, q) with b_p <= b_q, delta_ref = AREA_REF_FRACTION b_p and the chord is at most
+    the cap chord c_p(delta_ref); 1 / R* <= 1 / r_p + 1 / r_min (r_min: the smallest equal-area
+    radius of the shapes with b >= b_p), so S <= (4/3) 3 kn (1/r_p + 1/r_min) c_p^2 / (16 delta_ref): one cap
+    per distinct shape, not per pair. Walls (R* = r_p) are covered by the same bound.
+
+    Args: shape: (N, 4) [A m, B m, n1, n2]; kn_max: stiffest linear-law kn of the scene [N/m].
+    """
+    from solver.forces import AREA_REF_FRACTION, equivalent_radius
+
+    uniq = np.unique(np.ascontiguousarray(shape, dtype=np.float64).reshape(-1, 4), axis=0)
+    if uniq.shape[0] == 0:
+        return float(kn_max)
+    semi = np.minimum(uniq[:, 0], uniq[:, 1])
+    order = np.argsort(semi, kind="stable")
+    uniq = uniq[order]
+    semi = semi[order]
+    req = np.array([equivalent_radius(*row) for row in uniq])
+    # partners of shape k with b >= b_k: the smallest of their radii (suffix minimum)
+    rpart = np.minimum.accumulate(req[::-1])[::-1]
+    best = 0.0
+    for row, b, r, rp in zip(uniq, semi, req, rpart):
+        dref = AREA_REF_FRACTION * b
+        L = cap_chord(row, dref)
+        best = max(best, 4.0 / 3.0 * 3.0 * float(kn_max) * (1.0 / r + 1.0 / rp) * L * L / (16.0 * dref))
+    return max(best, float(kn_max))
 
 
 def stable_dt(shape, mass, inertia, kn_max: float, safety: float = DT_SAFETY) -> float:

@@ -292,3 +292,21 @@ def test_hertz_auto_coefficient(tmp_path):
     k_tan = 1.5 * hz.kn[0, 0] * math.sqrt(0.2 * 3.0e-3)
     m = 1200.0 * 6.0e-3 * math.pi * 3.0e-3 ** 2
     assert info.dt_limit == pytest.approx(0.2 * math.pi * math.sqrt(m / 2 / k_tan), rel=1e-12)
+
+
+def test_auto_dt_respects_the_area_law_stiffness():
+    """Under normal_law = "area" flat faces are stiffer than kn; dt = "auto" must follow."""
+    from pathlib import Path
+
+    from modeler import load_scene
+    from modeler.compile import compile_scene
+    from solver.timestep import AUTO_SAFETY, area_law_stiffness, stable_dt
+
+    scene = Path(__file__).resolve().parents[1] / "samples" / "inner_cell_maize.toml"
+    lin, _ = compile_scene(load_scene(scene))
+    area, _ = compile_scene(load_scene(scene, overrides={"run.normal_law": "area"}))
+    k_area = area_law_stiffness(area.shape, float(area.kn.max()))
+    assert k_area > float(area.kn.max())
+    assert area.dt == pytest.approx(stable_dt(area.shape, area.mass, area.inertia, k_area,
+                                              safety=AUTO_SAFETY))
+    assert area.dt < lin.dt

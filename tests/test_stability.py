@@ -78,7 +78,7 @@ def test_no_nan_in_a_dense_pile_of_flat_blocky_seeds():
     assert res.counters["pp_failures"] == 0 and res.counters["wall_failures"] == 0
 
 
-def test_area_law_is_refused_until_wired():
+def test_area_law_is_accepted_now_wired():
+    """NORMAL_AREA used to be refused; it is wired in (tests/test_area_law.py checks the law)."""
     m = make_model([[0.0, 0.01]], normal_law=2)
-    with pytest.raises(SolverError, match="NORMAL_AREA is not available"):
-        simulate(m)
+    assert simulate(m).status == "finished"
