@@ -247,13 +247,9 @@ def _world_grad(wx, wy, xc, yc, c, s, A, B, n1, n2):
 @njit(cache=CACHE, fastmath=FASTMATH)
 def _cross_eval(tau, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j):
     """f = F_j at i's boundary point tau, df/dtau, and the world point."""
-    lx, ly, dlx, dly = _chart(tau, Ai, Bi, n1i, n2i, k1i, k2i)
-    wx = xi + ci * lx - si * ly
-    wy = yi + si * lx + ci * ly
-    wdx = ci * dlx - si * dly
-    wdy = si * dlx + ci * dly
-    F, Gx, Gy = _world_grad(wx, wy, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
-    return F, Gx * wdx + Gy * wdy, wx, wy
+    F, dF, wx, wy, _, _ = _cross_eval_t(tau, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+                                        xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+    return F, dF, wx, wy
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
