@@ -132,7 +132,7 @@ def _ref_check(pi, si, pj, sj, ref, n_check):
 
 def run(methods=None, tols=(1e-6, 1e-8, 1e-10), n_pairs=20000, seed=0, repeat=3, n_check=50, max_iter=50):
     """Benchmark rows, one per method and tolerance (see the module docstring for the keys)."""
-    from solver.contact import METHOD_IDS, METHODS, contact_batch
+    from solver.contact import METHOD_IDS, METHODS, WARM_SIZE, contact_batch
 
     methods = list(METHODS if methods is None else methods)
     for m in methods:
@@ -164,7 +164,7 @@ def run(methods=None, tols=(1e-6, 1e-8, 1e-10), n_pairs=20000, seed=0, repeat=3,
         ref, ref2 = refs["mtd" if m == "mtd" else "intersection"]
         mid = METHOD_IDS[m]
         for tol in tols:
-            zeros = np.zeros((n_pairs, 4))
+            zeros = np.zeros((n_pairs, WARM_SIZE))
             ns, code, ov, nrm, warm = _time_kernel(pi, si, pj, sj, mid, float(tol), max_iter, zeros, repeat)
             med, mx, ang = _errors(code, ov, nrm, ref)
             row = dict(method=m, tol=float(tol), ns_per_contact=ns, ns_per_contact_warm=math.nan,
@@ -174,7 +174,7 @@ def run(methods=None, tols=(1e-6, 1e-8, 1e-10), n_pairs=20000, seed=0, repeat=3,
                        missed=int(((code == 0) & (ref.code >= 1)).sum()),
                        fallbacks=int((code == 2).sum()), n_pairs=int(n_pairs), ref_check_rel_err_max=check)
             ns_a, code_a, _, _, _ = _time_kernel(pi, si, pj_apart, sj, mid, float(tol), max_iter,
-                                                 np.zeros((n_pairs, 4)), repeat)
+                                                 np.zeros((n_pairs, WARM_SIZE)), repeat)
             row["ns_per_apart"] = ns_a
             row["false_contacts"] = int((code_a != 0).sum())
             if m != "paper":

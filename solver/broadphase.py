@@ -234,7 +234,7 @@ def _build_pairs(n, pos, rb, alive, skin, ostart, oj, ohist, owarm, nstart, nj, 
 
     Args:
         n: live count; pos (n, 2) [m] positions to build at; rb (n,) [m]; alive (n,) uint8;
-        skin [m]; ostart (n + 1,), oj (cap,), ohist (cap, 2), owarm (cap, 4): the current list
+        skin [m]; ostart (n + 1,), oj (cap,), ohist (cap, 2), owarm (cap, W): the current list
         (history is copied for pairs that stay); nstart, nj, nhist, nwarm: output, capacity
         nj.shape[0].
     Returns:
@@ -334,12 +334,12 @@ def _build_pairs(n, pos, rb, alive, skin, ostart, oj, ohist, owarm, nstart, nj, 
                         if found >= 0:
                             nhist[count, 0] = ohist[found, 0]
                             nhist[count, 1] = ohist[found, 1]
-                            for k in range(4):
+                            for k in range(nwarm.shape[1]):
                                 nwarm[count, k] = owarm[found, k]
                         else:
                             nhist[count, 0] = 0.0
                             nhist[count, 1] = 0.0
-                            for k in range(4):
+                            for k in range(nwarm.shape[1]):
                                 nwarm[count, k] = 0.0
                     count += 1
     nstart[n] = min(count, cap)
@@ -414,12 +414,12 @@ def _build_walls(n, pos, rb, alive, skin, wall_kind, wall_params, part_center, p
                     if found >= 0:
                         for k in range(3):
                             nhist[count, k] = ohist[found, k]
-                        for k in range(4):
+                        for k in range(nwarm.shape[1]):
                             nwarm[count, k] = owarm[found, k]
                     else:
                         for k in range(3):
                             nhist[count, k] = 0.0
-                        for k in range(4):
+                        for k in range(nwarm.shape[1]):
                             nwarm[count, k] = 0.0
                 count += 1
     nstart[n] = min(count, cap)

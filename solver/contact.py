@@ -32,11 +32,16 @@ Methods (``METHODS``, ids in ``METHOD_IDS``):
   Newton polish (or a Newton step below ``1e-2·sqrt(tol)``, whose remaining error is ~step²); the world
   points A, B are the last evaluated points moved along their tangents by that final step (no further
   chart evaluation; the error, ~|x''|·step², is of the order of the root's own). C and D:
-  safeguarded Newton along the bisector from the sagitta of i's arc. Warm start: ``warm[0], warm[1]`` =
-  previous ``tau_A, tau_B``; Newton on ``f`` from each (the paper's 2×2 Newton on (F_i, F_j) restricted
-  to i's boundary, where F_i = 0 holds identically), accepted only if both converge within
-  ``WARM_ITERS`` with the right crossing directions (f' < 0 at A, > 0 at B) and the arc between them
-  lies inside j; else the cold path. **Four crossings** (deep crossing overlaps of elongated seeds):
+  safeguarded Newton along the bisector from the sagitta of i's arc. Warm start (``_warm_chord``,
+  tried first by the dispatcher when the pair was in contact at the last call): the last A and B,
+  kept in i's local frame so that they ride along with i, are polished by a plain 2x2 Newton on
+  (F_i, F_j) = 0 in world coordinates (no chart, so no ``pow`` for integer n), accepted only if both
+  converge within ``WARM_ITERS`` with their crossing directions (grad F_i × grad F_j < 0 at A, > 0 at
+  B); C and D by Newton along the new bisector from the last step's distances. Anything else goes
+  cold, uncounted (it is not a fallback: the cold path is the method). A pair found apart keeps its
+  separating axis and tests it first at the next call (two support values); it is a certificate, so
+  a stale axis can only fail, never give a wrong "apart".
+  **Four crossings** (deep crossing overlaps of elongated seeds):
   A, B are the two crossings that bound the arc of i inside j containing the seed, which is i's point
   deepest into j in the sense of F_j whenever the descent was needed (the naive reference picks the
   arc with the global minimum of F_j; the two agree when the support point towards c_j lies in it).
@@ -78,8 +83,11 @@ Kernel contract (ARCHITECTURE.md §3)::
 code 0 apart, 1 contact, 2 contact after a fallback, -1 every method failed. ``method_id`` is
 ``METHOD_IDS[name]``, optionally ``| NO_FALLBACK``. ``tol`` is dimensionless: implicit-function residuals
 ``|F| <= tol`` (F ≈ n·distance/size near a boundary) and MTD angle brackets ``<= tol`` [rad].
-``warm`` (4,) float64, in/out: ``warm[2]`` is a bit mask, 0 = cold, 1 = ``warm[0:2]`` hold tau_A,
-tau_B, 2 = ``warm[3]`` holds the MTD angle [rad]. Every loop is bounded; no allocation.
+``warm`` (WARM_SIZE,) = (10,) float64, in/out: ``warm[2]`` is a bit mask, 0 = cold; ``W_TAU`` (1):
+``warm[0:2]`` hold tau_A, tau_B of the last cold solve; ``W_MTD`` (2): ``warm[3]`` holds the MTD
+angle [rad]; ``W_CHORD`` (4): ``warm[4:8]`` = A, B in i's local frame [m], ``warm[8:10]`` = the
+distances [m] from the chord midpoint to C and D; ``W_AXIS`` (8): ``warm[4:6]`` = a unit world
+axis that separated the pair at the last call. Every loop is bounded; no allocation.
 
 Other kernels: ``_overlap_area(<same 14 pose/shape args>, tol, max_iter, warm) -> (code, area [m²], L [m])``: the lens area from A, B and the two
 boundary arcs (16-point Gauss–Legendre per chart piece) and the chord length L, for an area-based
@@ -97,10 +105,11 @@ from numba import njit
 from solver._jit import CACHE, FASTMATH
 from solver.shapes import (
     _aabb_half,
+    _aabb_half_cs,
     _grad_local,
+    _grad_local_inv,
     _pow_pos,
     _powabs,
-    _support,
     _support_local,
     _to_local,
     check_shapes,
@@ -116,12 +125,20 @@ __all__ = [
     "DEFAULT_MAX_ITER",
     "WARM_ITERS",
     "WARM_DPHI",
+    "WARM_SIZE",
 ]
 
 METHOD_IDS: dict[str, int] = {"paper": 0, "intersection": 1, "mtd": 2}
 METHODS: tuple[str, ...] = tuple(METHOD_IDS)
 #: bit OR-ed into a method id to forbid the fallback to the other robust method
 NO_FALLBACK = 8
+#: columns of a warm-start row (``warm (WARM_SIZE,)``, layout in the module docstring)
+WARM_SIZE = 10
+#: flag bits of warm[2]
+W_TAU = 1     # warm[0:2] = tau_A, tau_B of the last cold solve
+W_MTD = 2     # warm[3] = MTD angle [rad]
+W_CHORD = 4   # warm[4:8] = A, B in i's local frame [m]; warm[8:10] = s_C, s_D along the bisector [m]
+W_AXIS = 8    # warm[4:6] = a separating world axis (unit) that held at the last call (pair apart)
 #: default iteration bound of every 1-D / 2-D solve
 DEFAULT_MAX_ITER = 50
 #: Newton iterations allowed per crossing in a warm start before going cold
@@ -341,18 +358,28 @@ def _disc_disc(xi, yi, ri, xj, yj, rj, chord_point):
 @njit(cache=CACHE, fastmath=FASTMATH)
 def _chord_finish(ax, ay, bx, by, gx, gy, orient_by_point, xi, yi, ci, si, Ai, Bi, n1i, n2i,
                   xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter):
+    """``_chord_finish_s`` without s_C: (code, overlap, nx, ny, px, py)."""
+    r = _chord_finish_s(ax, ay, bx, by, gx, gy, orient_by_point, xi, yi, ci, si, Ai, Bi, n1i, n2i,
+                        xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
+    return r[0], r[1], r[2], r[3], r[4], r[5]
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _chord_finish_s(ax, ay, bx, by, gx, gy, orient_by_point, xi, yi, ci, si, Ai, Bi, n1i, n2i,
+                    xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter):
     """C, D and the overlap from the crossings A, B.
 
     Normal: right normal of A -> B if ``orient_by_point`` (the arc A -> B of i, CCW, is inside j, so it
     bulges to the right), else oriented by the centres (the paper's rule). (gx, gy) is a point of i's
-    arc used for the initial guess of C. Returns (code, overlap, nx, ny, px, py).
+    arc used for the initial guess of C. Returns (code, overlap, nx, ny, px, py, s_C), s_C [m] the
+    distance from the chord midpoint to C along n.
     """
     cx = bx - ax
     cy = by - ay
     L = math.sqrt(cx * cx + cy * cy)
     scale = min(Ai, Bi, Aj, Bj)
     if L <= 1e-13 * scale:
-        return 0, 0.0, 0.0, 0.0, 0.0, 0.0  # tangent: zero overlap
+        return 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0  # tangent: zero overlap
     nx = cy / L
     ny = -cx / L
     mx = 0.5 * (ax + bx)
@@ -369,10 +396,10 @@ def _chord_finish(ax, ay, bx, by, gx, gy, orient_by_point, xi, yi, ci, si, Ai, B
     sc, okc = _ray_root(mx, my, nx, ny, xi, yi, ci, si, Ai, Bi, n1i, n2i, s0, tol, max_iter)
     sd, okd = _ray_root(mx, my, -nx, -ny, xj, yj, cj, sj, Aj, Bj, n1j, n2j, s0, tol, max_iter)
     if not (okc and okd):
-        return -1, 0.0, 0.0, 0.0, 0.0, 0.0
+        return -1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     if sc + sd <= 0.0:
-        return 0, 0.0, 0.0, 0.0, 0.0, 0.0  # chord midpoint outside both: tangent within the tolerance
-    return 1, sc + sd, nx, ny, mx, my
+        return 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0  # chord midpoint outside both: tangent within the tolerance
+    return 1, sc + sd, nx, ny, mx, my, sc
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
@@ -386,23 +413,24 @@ def _seed_eval(alpha, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, 
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
-def _intersection_seed(alpha, check_axis, xi, yi, thi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
-                       xj, yj, thj, cj, sj, Aj, Bj, n1j, n2j):
+def _intersection_seed(alpha, check_axis, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+                       xj, yj, cj, sj, Aj, Bj, n1j, n2j):
     """A chart parameter of i's boundary inside j, from i's support point along world angle alpha.
 
     If that support point is not inside j, f(tau) = F_j(x_i(tau)) is minimised along i's boundary from
     it (``_descend``) until a point inside j appears; the minimiser is i's boundary point deepest into j
     in the sense of F_j. With ``check_axis`` the first
     direction is also tried as a separating axis (h_i(u) + h_j(-u) < d·u: apart, cheaply).
-    Returns (tau, f, df, status): status 1 found, 0 separated by the axis, 3 not found.
+    Returns (tau, f, df, status, ux, uy): status 1 found, 0 separated by the world axis (ux, uy),
+    3 not found.
     """
     F, Gx, Gy, lx, ly, h = _seed_eval(alpha, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
     if check_axis and F >= 0.0:
         ux = math.cos(alpha)
         uy = math.sin(alpha)
-        hj = _support(xj, yj, thj, Aj, Bj, n1j, n2j, -ux, -uy)[2]
+        hj = _support_local(Aj, Bj, n1j, n2j, -(cj * ux + sj * uy), -(-sj * ux + cj * uy))[2]
         if h + hj < (xj - xi) * ux + (yj - yi) * uy:
-            return 0.0, 0.0, 0.0, 0
+            return 0.0, 0.0, 0.0, 0, ux, uy
     # outside j: i's support point along j's inward gradient direction there is usually far closer to
     # i's deepest point into j (the common-normal fixed point); keep it while F_j decreases
     for _ in range(NORMAL_SEED_ITERS):
@@ -423,7 +451,7 @@ def _intersection_seed(alpha, check_axis, xi, yi, thi, ci, si, Ai, Bi, n1i, n2i,
         t = _chart_inv(lx, ly, Ai, Bi, n1i, n2i, k1i, k2i)
         f, df, _, _ = _cross_eval(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
         if f < 0.0:
-            return t, f, df, 1
+            return t, f, df, 1, 0.0, 0.0
     return _descend(_chart_inv(lx, ly, Ai, Bi, n1i, n2i, k1i, k2i), xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
                     xj, yj, cj, sj, Aj, Bj, n1j, n2j)
 
@@ -433,10 +461,11 @@ def _descend(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, 
     """Minimise f(tau) = F_j(x_i(tau)) from t until f < 0: a 0.02 step downhill, then secant steps on f'
     (1x to 4x the last step) until the minimum is bracketed, then Illinois regula falsi on f'; every
     third Illinois point also tries j's normal there as a separating axis (``_axis_separates``).
-    Returns (tau, f, df, status 1 found / 0 separated / 3 not found)."""
+    Returns (tau, f, df, status 1 found / 0 separated / 3 not found, ux, uy), (ux, uy) the separating
+    world axis when status is 0."""
     f, df, _, _ = _cross_eval(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
     if f < 0.0:
-        return t, f, df, 1
+        return t, f, df, 1, 0.0, 0.0
     dirn = -1.0 if df > 0.0 else 1.0
     step = 0.02
     a = t
@@ -449,7 +478,7 @@ def _descend(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, 
     for _ in range(SEED_ITERS):
         fn, dfn, _, _ = _cross_eval(tn, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
         if fn < 0.0:
-            return tn, fn, dfn, 1
+            return tn, fn, dfn, 1, 0.0, 0.0
         if dirn * dfn > 0.0:
             b = tn
             dfb = dfn
@@ -469,22 +498,25 @@ def _descend(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, 
         dfa = dfn
         tn = a + nxt
     if not bracketed:
-        return t, f, df, 3
+        return t, f, df, 3, 0.0, 0.0
     # order the bracket so that f'(lo) < 0 < f'(hi)
     if a < b:
         lo, glo, hi, ghi = a, dfa, b, dfb
     else:
         lo, glo, hi, ghi = b, dfb, a, dfa
     if not (glo < 0.0 < ghi):
-        return t, f, df, 3
+        return t, f, df, 3, 0.0, 0.0
     side = 0
     for it in range(3 * SEED_ITERS):
         x = (lo * ghi - hi * glo) / (ghi - glo)
         fx, gx, wx, wy = _cross_eval(x, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
         if fx < 0.0:
-            return x, fx, gx, 1
-        if it % 3 == 0 and _axis_separates(wx, wy, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j):
-            return x, fx, gx, 0
+            return x, fx, gx, 1, 0.0, 0.0
+        if it % 3 == 0:
+            sep, ux, uy = _axis_separates(wx, wy, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj,
+                                          n1j, n2j)
+            if sep:
+                return x, fx, gx, 0, ux, uy
         if gx < 0.0:
             lo = x
             glo = gx
@@ -499,19 +531,26 @@ def _descend(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, 
             side = 1
         if hi - lo <= 1e-13:
             break
-    return t, f, df, 3
+    return t, f, df, 3, 0.0, 0.0
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
 def _axis_separates(wx, wy, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j):
     """True if j's outward normal at the world point (wx, wy) near j separates the two particles:
-    h_i(u) + h_j(-u) < (c_j - c_i)·u with u = -grad F_j / |grad F_j| (a certificate of separation)."""
+    h_i(u) + h_j(-u) < (c_j - c_i)·u with u = -grad F_j / |grad F_j| (a certificate of separation).
+    Returns (separates, ux, uy)."""
     _, Gx, Gy = _world_grad(wx, wy, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
     gn = math.sqrt(Gx * Gx + Gy * Gy)
     if gn == 0.0:
-        return False
+        return False, 0.0, 0.0
     ux = -Gx / gn
     uy = -Gy / gn
+    return _separates(ux, uy, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j), ux, uy
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _separates(ux, uy, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j):
+    """True if the unit world direction u separates the particles: h_i(u) + h_j(-u) < (c_j - c_i)·u."""
     hi = _support_local(Ai, Bi, n1i, n2i, ci * ux + si * uy, -si * ux + ci * uy)[2]
     hj = _support_local(Aj, Bj, n1j, n2j, -(cj * ux + sj * uy), -(-sj * ux + cj * uy))[2]
     return hi + hj < (xj - xi) * ux + (yj - yi) * uy
@@ -646,75 +685,184 @@ def _warm_root(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
-def _intersection(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, tol, max_iter, warm,
+def _newton_cross(px, py, xi, yi, ci, si, iAi, iBi, n1i, n2i, xj, yj, cj, sj, iAj, iBj, n1j, n2j, tol, scale):
+    """Plain 2x2 Newton on (F_i, F_j) = 0 in world coordinates from a previous crossing (warm start).
+
+    Converged when both |F| <= tol (the last step is applied as a free polish) or a step is below
+    ``1e-3 sqrt(tol) scale`` (quadratic convergence: the remaining error is ~step²). Fails after
+    ``WARM_ITERS`` iterations, on a singular Jacobian or when the point wanders by more than a
+    quarter of ``scale``. Returns (ok, px, py, det) with det = grad F_i × grad F_j at the root: < 0
+    where i's boundary (CCW) enters j (crossing A), > 0 where it leaves (B). Semi-axes are given as
+    reciprocals (iA = 1/A, iB = 1/B [1/m]).
+    """
+    x0 = px
+    y0 = py
+    small2 = (1e-3 * math.sqrt(tol) * scale) ** 2
+    far2 = (0.25 * scale) ** 2
+    for _ in range(WARM_ITERS):
+        lx, ly = _to_local(px, py, xi, yi, ci, si)
+        Fi, gx, gy = _grad_local_inv(lx, ly, iAi, iBi, n1i, n2i)
+        gix = ci * gx - si * gy
+        giy = si * gx + ci * gy
+        lx, ly = _to_local(px, py, xj, yj, cj, sj)
+        Fj, gx, gy = _grad_local_inv(lx, ly, iAj, iBj, n1j, n2j)
+        gjx = cj * gx - sj * gy
+        gjy = sj * gx + cj * gy
+        det = gix * gjy - giy * gjx
+        if det == 0.0 or not math.isfinite(det):
+            return False, px, py, 0.0
+        idet = 1.0 / det
+        dx = (Fi * gjy - Fj * giy) * idet
+        dy = (gix * Fj - gjx * Fi) * idet
+        px -= dx
+        py -= dy
+        if (abs(Fi) <= tol and abs(Fj) <= tol) or dx * dx + dy * dy <= small2:
+            return True, px, py, det
+        if (px - x0) ** 2 + (py - y0) ** 2 > far2:
+            return False, px, py, det
+    return False, px, py, 0.0
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _ray_newton(mx, my, ux, uy, xc, yc, c, s, iA, iB, n1, n2, s0, tol, scale):
+    """Warm ``_ray_root``: plain Newton on f(s) = F(m + s u) from the last step's s0, no bracket and
+    no test of m first. Accepted as ``_ray_root`` accepts (|f| <= tol with a free polish, or a step
+    below ``1e-2 sqrt(tol) scale``) with s > 0 (m inside); anything else fails, and the caller goes
+    cold. iA, iB: reciprocal semi-axes [1/m]. Returns (s, ok)."""
+    x = s0
+    small = 1e-2 * math.sqrt(tol) * scale
+    for _ in range(WARM_ITERS):
+        lx, ly = _to_local(mx + x * ux, my + x * uy, xc, yc, c, s)
+        F, gx, gy = _grad_local_inv(lx, ly, iA, iB, n1, n2)
+        df = gx * (c * ux + s * uy) + gy * (-s * ux + c * uy)
+        if not (df > 0.0):
+            return x, False
+        step = F / df
+        x -= step
+        if abs(F) <= tol or abs(step) <= small:
+            return x, x > 0.0
+        if abs(x - s0) > 0.25 * scale:
+            return x, False
+    return x, False
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _warm_chord(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter, warm):
+    """The chord geometry from the last step's crossings (``W_CHORD`` data), no chart, no trig.
+
+    A and B (kept in i's local frame, so they ride along with i) are polished by ``_newton_cross``
+    and must keep their crossing directions (A entering j, B leaving); C and D start from the last
+    step's distances along the bisector. Returns (code, overlap, nx, ny, px, py): 1 contact, -1 the
+    warm start did not hold (the caller goes cold; nothing is reported).
+    """
+    scale = min(Ai, Bi, Aj, Bj)
+    iAi = 1.0 / Ai
+    iBi = 1.0 / Bi
+    iAj = 1.0 / Aj
+    iBj = 1.0 / Bj
+    ax = xi + ci * warm[4] - si * warm[5]
+    ay = yi + si * warm[4] + ci * warm[5]
+    ok, ax, ay, det = _newton_cross(ax, ay, xi, yi, ci, si, iAi, iBi, n1i, n2i, xj, yj, cj, sj, iAj, iBj, n1j,
+                                    n2j, tol, scale)
+    if not ok or det >= 0.0:
+        return -1, 0.0, 0.0, 0.0, 0.0, 0.0
+    bx = xi + ci * warm[6] - si * warm[7]
+    by = yi + si * warm[6] + ci * warm[7]
+    ok, bx, by, det = _newton_cross(bx, by, xi, yi, ci, si, iAi, iBi, n1i, n2i, xj, yj, cj, sj, iAj, iBj, n1j,
+                                    n2j, tol, scale)
+    if not ok or det <= 0.0:
+        return -1, 0.0, 0.0, 0.0, 0.0, 0.0
+    cx = bx - ax
+    cy = by - ay
+    L = math.sqrt(cx * cx + cy * cy)
+    if L <= 1e-9 * scale:
+        return -1, 0.0, 0.0, 0.0, 0.0, 0.0  # nearly tangent: the cold path decides
+    nx = cy / L
+    ny = -cx / L
+    mx = 0.5 * (ax + bx)
+    my = 0.5 * (ay + by)
+    sc, okc = _ray_newton(mx, my, nx, ny, xi, yi, ci, si, iAi, iBi, n1i, n2i, warm[8], tol, scale)
+    if not okc:
+        return -1, 0.0, 0.0, 0.0, 0.0, 0.0
+    sd, okd = _ray_newton(mx, my, -nx, -ny, xj, yj, cj, sj, iAj, iBj, n1j, n2j, warm[9], tol, scale)
+    if not okd or sc + sd <= 0.0:
+        return -1, 0.0, 0.0, 0.0, 0.0, 0.0
+    _store_chord(warm, ax, ay, bx, by, sc, sd, xi, yi, ci, si)
+    return 1, sc + sd, nx, ny, mx, my
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _store_chord(warm, ax, ay, bx, by, sc, sd, xi, yi, ci, si):
+    """Keep the crossings (in i's local frame) and the bisector distances for the next warm start."""
+    lx, ly = _to_local(ax, ay, xi, yi, ci, si)
+    warm[4] = lx
+    warm[5] = ly
+    lx, ly = _to_local(bx, by, xi, yi, ci, si)
+    warm[6] = lx
+    warm[7] = ly
+    warm[8] = sc
+    warm[9] = sd
+    warm[2] = float((int(warm[2]) & (W_TAU | W_MTD)) | W_CHORD)
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _store_axis(warm, ux, uy):
+    """The pair is apart, separated by the world axis (ux, uy): test it first next time."""
+    warm[4] = ux
+    warm[5] = uy
+    warm[2] = float(W_AXIS)
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _intersection(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter, warm,
                   seed_alpha):
     """Robust chord geometry. Returns (code, overlap, nx, ny, px, py): 0 apart (separating axis),
     1 contact, 3 no seed inside j found (the caller may ask the MTD), -1 failure. ``seed_alpha``: world
-    angle of the first seed direction (NaN: towards c_j, and the warm start is tried first)."""
-    ci = math.cos(thi)
-    si = math.sin(thi)
-    cj = math.cos(thj)
-    sj = math.sin(thj)
+    angle of the first seed direction (NaN: towards c_j). Always cold: the warm start
+    (``_warm_chord``) is tried by the dispatcher."""
     k1i, k2i = _kk(n1i, n2i)
-    done = False
-    ta = 0.0
-    tb = 0.0
-    gx = 0.0
-    gy = 0.0
-    ax = 0.0
-    ay = 0.0
-    bx = 0.0
-    by = 0.0
-    if (int(warm[2]) & 1) != 0 and math.isnan(seed_alpha):
-        ta, dfa, oka, ax, ay = _warm_root(warm[0], xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
-                                          xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol)
-        if oka and dfa < 0.0:
-            tb, dfb, okb, bx, by = _warm_root(warm[1], xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
-                                              xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol)
-            if okb and dfb > 0.0:
-                # unwrap tb after ta and check the arc between them is inside j
-                while tb <= ta:
-                    tb += 4.0
-                while tb - ta > 4.0:
-                    tb -= 4.0
-                fm, _, gx, gy = _cross_eval(0.5 * (ta + tb), xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
-                                            xj, yj, cj, sj, Aj, Bj, n1j, n2j)
-                done = fm < 0.0
-    if not done:
-        cold_axis = math.isnan(seed_alpha)
-        alpha = math.atan2(yj - yi, xj - xi) if cold_axis else seed_alpha
-        t0, f0, df0, status = _intersection_seed(alpha, cold_axis, xi, yi, thi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
-                                                 xj, yj, thj, cj, sj, Aj, Bj, n1j, n2j)
-        if status != 1:
-            warm[2] = float(int(warm[2]) & 2)
-            return status, 0.0, 0.0, 0.0, 0.0, 0.0
-        ta, tb, ok, ax, ay, bx, by = _crossings_from_seed(t0, f0, df0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
-                                                          xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
-        if not ok:
-            warm[2] = float(int(warm[2]) & 2)
-            return -1, 0.0, 0.0, 0.0, 0.0, 0.0
-        _, _, gx, gy = _cross_eval(0.5 * (ta + tb), xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
-                                   xj, yj, cj, sj, Aj, Bj, n1j, n2j)
-    res = _chord_finish(ax, ay, bx, by, gx, gy, True,
-                        xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
+    cold_axis = math.isnan(seed_alpha)
+    alpha = math.atan2(yj - yi, xj - xi) if cold_axis else seed_alpha
+    t0, f0, df0, status, ux, uy = _intersection_seed(alpha, cold_axis, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i,
+                                                     k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+    if status == 0:
+        _store_axis(warm, ux, uy)
+        return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+    if status != 1:
+        warm[2] = float(int(warm[2]) & W_MTD)
+        return status, 0.0, 0.0, 0.0, 0.0, 0.0
+    ta, tb, ok, ax, ay, bx, by = _crossings_from_seed(t0, f0, df0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+                                                      xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
+    if not ok:
+        warm[2] = float(int(warm[2]) & W_MTD)
+        return -1, 0.0, 0.0, 0.0, 0.0, 0.0
+    _, _, gx, gy = _cross_eval(0.5 * (ta + tb), xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+                               xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+    res = _chord_finish_s(ax, ay, bx, by, gx, gy, True,
+                          xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
     if res[0] == 1:
         f4 = math.floor(ta / 4.0) * 4.0
         warm[0] = ta - f4
         warm[1] = tb - f4
-        warm[2] = float(int(warm[2]) | 1)
+        warm[2] = float(int(warm[2]) | W_TAU)
+        _store_chord(warm, ax, ay, bx, by, res[6], res[1] - res[6], xi, yi, ci, si)
     else:
-        warm[2] = float(int(warm[2]) & 2)
-    return res
+        warm[2] = float(int(warm[2]) & W_MTD)
+    return res[0], res[1], res[2], res[3], res[4], res[5]
 
 
 # ------------------------------------------------------------------------------------- MTD
 @njit(cache=CACHE, fastmath=FASTMATH)
-def _mtd_eval(phi, xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j):
+def _mtd_eval(phi, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j):
     """g(phi) = h_i(n) + h_j(-n) - d·n [m], g'(phi) [m/rad] and the world support points."""
     nx = math.cos(phi)
     ny = math.sin(phi)
-    pix, piy, hi = _support(xi, yi, thi, Ai, Bi, n1i, n2i, nx, ny)
-    pjx, pjy, hj = _support(xj, yj, thj, Aj, Bj, n1j, n2j, -nx, -ny)
+    lx, ly, hi = _support_local(Ai, Bi, n1i, n2i, ci * nx + si * ny, -si * nx + ci * ny)
+    pix = xi + ci * lx - si * ly
+    piy = yi + si * lx + ci * ly
+    lx, ly, hj = _support_local(Aj, Bj, n1j, n2j, -(cj * nx + sj * ny), -(-sj * nx + cj * ny))
+    pjx = xj + cj * lx - sj * ly
+    pjy = yj + sj * lx + cj * ly
     g = hi + hj - ((xj - xi) * nx + (yj - yi) * ny)
     # d/dphi: (p_i - c_i - (p_j - c_j) - d)·n_perp = (p_i - p_j)·n_perp
     gp = -(pix - pjx) * ny + (piy - pjy) * nx
@@ -722,7 +870,7 @@ def _mtd_eval(phi, xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j)
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
-def _mtd(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, tol, max_iter, warm):
+def _mtd(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter, warm):
     """Minimum translational distance. Returns (code, depth, nx, ny, px, py), code -1 on failure."""
     scale = min(Ai, Bi, Aj, Bj)
     a = 0.0
@@ -730,17 +878,17 @@ def _mtd(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, tol, max_
     ga = 0.0
     gb = 0.0
     bracketed = False
-    if (int(warm[2]) & 2) != 0:
+    if (int(warm[2]) & W_MTD) != 0:
         a = warm[3] - WARM_DPHI
         b = warm[3] + WARM_DPHI
-        va, ga, _, _, _, _ = _mtd_eval(a, xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j)
+        va, ga, _, _, _, _ = _mtd_eval(a, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
         if va < 0.0:
-            warm[2] = float(int(warm[2]) & 1)
+            _store_axis(warm, math.cos(a), math.sin(a))
             return 0, 0.0, 0.0, 0.0, 0.0, 0.0
         if ga < 0.0:
-            vb, gb, _, _, _, _ = _mtd_eval(b, xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j)
+            vb, gb, _, _, _, _ = _mtd_eval(b, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
             if vb < 0.0:
-                warm[2] = float(int(warm[2]) & 1)
+                _store_axis(warm, math.cos(b), math.sin(b))
                 return 0, 0.0, 0.0, 0.0, 0.0, 0.0
             bracketed = gb > 0.0
     if not bracketed:
@@ -751,9 +899,9 @@ def _mtd(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, tol, max_
         gbest = 0.0
         for k in range(N_SCAN):
             ph = phi0 + step * k
-            v, gp, _, _, _, _ = _mtd_eval(ph, xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j)
+            v, gp, _, _, _, _ = _mtd_eval(ph, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
             if v < 0.0:
-                warm[2] = float(int(warm[2]) & 1)
+                _store_axis(warm, math.cos(ph), math.sin(ph))
                 return 0, 0.0, 0.0, 0.0, 0.0, 0.0
             if v < vbest:
                 vbest = v
@@ -763,16 +911,16 @@ def _mtd(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, tol, max_
             b = pbest
             gb = gbest
             a = pbest - step
-            va, ga, _, _, _, _ = _mtd_eval(a, xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j)
+            va, ga, _, _, _, _ = _mtd_eval(a, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
             bracketed = ga < 0.0
         else:
             a = pbest
             ga = gbest
             b = pbest + step
-            vb, gb, _, _, _, _ = _mtd_eval(b, xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j)
+            vb, gb, _, _, _, _ = _mtd_eval(b, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
             bracketed = gb > 0.0
         if not bracketed:
-            warm[2] = float(int(warm[2]) & 1)
+            warm[2] = float(int(warm[2]) & (W_TAU | W_CHORD))
             return -1, 0.0, 0.0, 0.0, 0.0, 0.0
     # Illinois regula falsi on g'(phi) = 0 in [a, b], g'(a) < 0 < g'(b)
     side = 0
@@ -794,7 +942,7 @@ def _mtd(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, tol, max_
         else:
             x = (a * gb - b * ga) / (gb - ga)
         width = b - a
-        g, gp, pix, piy, pjx, pjy = _mtd_eval(x, xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j)
+        g, gp, pix, piy, pjx, pjy = _mtd_eval(x, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
         # converged: g' small, or the iterate stalls at round-off (a kink of g on a flat face has no
         # root of g', only a sign change)
         if abs(gp) <= gtol or abs(x - xprev) <= 4e-16 * (1.0 + abs(x)):
@@ -815,14 +963,17 @@ def _mtd(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, tol, max_
             side = 1
         if b - a <= max(tol, 4e-16 * (1.0 + abs(a) + abs(b))):
             x = 0.5 * (a + b)
-            g, gp, pix, piy, pjx, pjy = _mtd_eval(x, xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j)
+            g, gp, pix, piy, pjx, pjy = _mtd_eval(x, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
             conv = True
             break
     if not conv:
-        warm[2] = float(int(warm[2]) & 1)
+        warm[2] = float(int(warm[2]) & (W_TAU | W_CHORD))
         return -1, 0.0, 0.0, 0.0, 0.0, 0.0
+    if g < 0.0:
+        _store_axis(warm, math.cos(x), math.sin(x))
+        return 0, 0.0, 0.0, 0.0, 0.0, 0.0
     warm[3] = x
-    warm[2] = float(int(warm[2]) | 2)
+    warm[2] = float((int(warm[2]) & (W_TAU | W_CHORD)) | W_MTD)
     if g <= 0.0:
         return 0, 0.0, 0.0, 0.0, 0.0, 0.0
     return 1, g, math.cos(x), math.sin(x), 0.5 * (pix + pjx), 0.5 * (piy + pjy)
@@ -936,12 +1087,22 @@ def _pp_contact(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, me
         Ai, Bi, n1i, n2i, Aj, Bj, n1j, n2j: shapes [m, m, -, -].
         method_id: ``METHOD_IDS[name]``, optionally ``| NO_FALLBACK``.
         tol: dimensionless residual tolerance; max_iter: iteration bound of each solve.
-        warm: (4,) float64 in/out warm-start data (``warm[2] == 0``: cold).
+        warm: (WARM_SIZE,) float64 in/out warm-start data (``warm[2] == 0``: cold).
 
     Returns:
         (code, overlap [m], nx, ny, px [m], py [m]); code 0 apart, 1 contact, 2 contact after a
         fallback, -1 every method failed. The normal points from i to j.
     """
+    return _pp_contact_cs(xi, yi, thi, math.cos(thi), math.sin(thi), Ai, Bi, n1i, n2i,
+                          xj, yj, thj, math.cos(thj), math.sin(thj), Aj, Bj, n1j, n2j,
+                          method_id, tol, max_iter, warm)
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _pp_contact_cs(xi, yi, thi, ci, si, Ai, Bi, n1i, n2i, xj, yj, thj, cj, sj, Aj, Bj, n1j, n2j,
+                   method_id, tol, max_iter, warm):
+    """``_pp_contact`` with the cosines and sines of both angles given (the engine keeps them per
+    particle and step, so a pair pays no trigonometry)."""
     method = method_id & 7
     allow_fb = (method_id & NO_FALLBACK) == 0 and method != _PAPER
     dx = xj - xi
@@ -953,11 +1114,27 @@ def _pp_contact(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, me
     if d2 >= rs * rs:
         warm[2] = 0.0
         return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+    flags = int(warm[2])
+    if method == _INTERSECTION and (flags & W_CHORD) != 0:
+        # in contact at the last step: the warm chord first, before any rejection test
+        res = _warm_chord(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter,
+                          warm)
+        if res[0] == 1:
+            return res
+    if method != _PAPER and (flags & W_AXIS) != 0:
+        # apart at the last call: the axis that separated them then usually still does (two support values)
+        if _separates(warm[4], warm[5], xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j):
+            return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+        warm[2] = 0.0
     # the paper's bounding rectangles: exact axis-aligned boxes. For n1 != n2 outside the paper method,
     # the closed-form box of the enclosing shape with both exponents max(n1, n2) (|u|^n decreases with n,
     # so that shape contains this one) avoids the support Newton; it is exact whenever n1 == n2.
     # A pair in contact at the last step (warm data present) skips the box test: the warm solve itself
     # detects a separation (and then the cold path's separating-axis test rejects it).
+    hxi = 0.0
+    hyi = 0.0
+    hxj = 0.0
+    hyj = 0.0
     if method == _PAPER or warm[2] == 0.0:
         if method == _PAPER:
             hxi, hyi = _aabb_half(thi, Ai, Bi, n1i, n2i)
@@ -965,8 +1142,8 @@ def _pp_contact(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, me
         else:
             mi = max(n1i, n2i)
             mj = max(n1j, n2j)
-            hxi, hyi = _aabb_half(thi, Ai, Bi, mi, mi)
-            hxj, hyj = _aabb_half(thj, Aj, Bj, mj, mj)
+            hxi, hyi = _aabb_half_cs(ci, si, Ai, Bi, mi, mi)
+            hxj, hyj = _aabb_half_cs(cj, sj, Aj, Bj, mj, mj)
         if abs(dx) >= hxi + hxj or abs(dy) >= hyi + hyj:
             warm[2] = 0.0
             return 0, 0.0, 0.0, 0.0, 0.0, 0.0
@@ -975,16 +1152,18 @@ def _pp_contact(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, me
                       hxi, hyi, hxj, hyj)
     nan = math.nan
     if method == _MTD:
-        res = _mtd(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, tol, max_iter, warm)
+        res = _mtd(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter, warm)
         if res[0] >= 0 or not allow_fb:
             return res
-        r2 = _intersection(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, tol, max_iter, warm, nan)
+        r2 = _intersection(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter,
+                           warm, nan)
         if r2[0] == 1:
             return 2, r2[1], r2[2], r2[3], r2[4], r2[5]
         if r2[0] == 0 or r2[0] == 3:
             return 0, 0.0, 0.0, 0.0, 0.0, 0.0
         return r2
-    res = _intersection(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, tol, max_iter, warm, nan)
+    res = _intersection(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter,
+                        warm, nan)
     if res[0] == 0 or res[0] == 1:
         return res
     if not allow_fb:
@@ -992,13 +1171,13 @@ def _pp_contact(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, me
             return 0, 0.0, 0.0, 0.0, 0.0, 0.0
         return res
     # no seed, or the chord solve failed: the MTD decides whether they overlap and where i is deepest
-    r2 = _mtd(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, tol, max_iter, warm)
+    r2 = _mtd(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter, warm)
     if r2[0] == 0:
         return r2
     if r2[0] < 0:
         return -1, 0.0, 0.0, 0.0, 0.0, 0.0
-    r3 = _intersection(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, tol, max_iter, warm,
-                       warm[3])
+    r3 = _intersection(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter,
+                       warm, warm[3])
     if r3[0] == 1:
         return 2, r3[1], r3[2], r3[3], r3[4], r3[5]
     return 2, r2[1], r2[2], r2[3], r2[4], r2[5]
@@ -1048,19 +1227,19 @@ def _overlap_area(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, 
             return 1, math.pi * rmin * rmin, 0.0
     k1i, k2i = _kk(n1i, n2i)
     k1j, k2j = _kk(n1j, n2j)
-    t0, f0, df0, status = _intersection_seed(math.atan2(yj - yi, xj - xi), True, xi, yi, thi, ci, si,
-                                             Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, thj, cj, sj, Aj, Bj, n1j, n2j)
+    t0, f0, df0, status, _, _ = _intersection_seed(math.atan2(yj - yi, xj - xi), True, xi, yi, ci, si,
+                                                   Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
     if status == 0:
         return 0, 0.0, 0.0
     if status != 1:
         # no seed by the fixed point: ask the MTD for the deepest direction
-        r = _mtd(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, tol, max_iter, warm)
+        r = _mtd(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter, warm)
         if r[0] == 0:
             return 0, 0.0, 0.0
         if r[0] < 0:
             return -1, 0.0, 0.0
-        t0, f0, df0, status = _intersection_seed(warm[3], False, xi, yi, thi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
-                                                 xj, yj, thj, cj, sj, Aj, Bj, n1j, n2j)
+        t0, f0, df0, status, _, _ = _intersection_seed(warm[3], False, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i,
+                                                       k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
         if status != 1:
             return -1, 0.0, 0.0
     ta, tb, ok, _, _, _, _ = _crossings_from_seed(t0, f0, df0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
@@ -1106,7 +1285,7 @@ def _contact_many(pi, si_, pj, sj_, method_id, tol, max_iter, warm, code, overla
 
 @njit(cache=CACHE, fastmath=FASTMATH)
 def _area_many(pi, si_, pj, sj_, tol, max_iter, code, area, chord):
-    warm = np.zeros(4)
+    warm = np.zeros(WARM_SIZE)
     for k in range(pi.shape[0]):
         c, a, L = _overlap_area(
             pi[k, 0], pi[k, 1], pi[k, 2], si_[k, 0], si_[k, 1], si_[k, 2], si_[k, 3],
@@ -1152,7 +1331,7 @@ def contact_batch(pose_i, shape_i, pose_j, shape_j, *, method="intersection", to
         max_iter: iteration bound of each solve.
         fallback: allow the fallback to the other robust method (ignored for ``"paper"``, which never
             falls back).
-        warm: optional (N, 4) float64 warm-start array, updated in place (zeros = cold).
+        warm: optional (N, WARM_SIZE) float64 warm-start array, updated in place (zeros = cold).
 
     Returns:
         :class:`ContactResult` ``(overlap (N,) [m], normal (N, 2), point (N, 2) [m], ok (N,) bool)``,
@@ -1164,10 +1343,10 @@ def contact_batch(pose_i, shape_i, pose_j, shape_j, *, method="intersection", to
         raise ValueError(f"tol: expected a positive tolerance, got {tol!r}")
     pi, si, pj, sj, n = _prepare(pose_i, shape_i, pose_j, shape_j)
     if warm is None:
-        warm = np.zeros((n, 4))
-    elif not (isinstance(warm, np.ndarray) and warm.dtype == np.float64 and warm.shape == (n, 4)
+        warm = np.zeros((n, WARM_SIZE))
+    elif not (isinstance(warm, np.ndarray) and warm.dtype == np.float64 and warm.shape == (n, WARM_SIZE)
               and warm.flags.c_contiguous):
-        raise ValueError(f"warm: expected a C-contiguous ({n}, 4) float64 array")
+        raise ValueError(f"warm: expected a C-contiguous ({n}, {WARM_SIZE}) float64 array")
     mid = METHOD_IDS[method] | (0 if fallback else NO_FALLBACK)
     code = np.zeros(n, dtype=np.int64)
     overlap = np.zeros(n)

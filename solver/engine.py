@@ -100,10 +100,10 @@ from solver.errors import SolverError
 from solver.forces import EXT_CACHE, _gather_pairs, _pair_rows, _wall_rows, damping_ratio
 from solver.integrate import (_commit_one, _kick_predict_par, _kick_predict_range, _predict_par,
                               _predict_range)
-from solver.shapes import _aabb_half
 from solver.model import NORMAL_AREA, NORMAL_HERTZ, NORMAL_LINEAR, Model
 from solver.motion import _part_pose, prepare_motion
 from solver.sensors import EV_COLS, _end_of_step
+from solver.shapes import _aabb_half_cs
 from solver.state import (COUNTER_NAMES, N_COUNTERS, STATUS_ALIVE, STATUS_LEFT_DOMAIN,
                           STATUS_REMOVED_SENSOR, STATUS_UNBORN, Frame, Lists, Live, Result)
 from solver.timestep import area_law_stiffness, check_dt, hertz_stiffness
@@ -122,6 +122,7 @@ __all__ = [
 SKIN_FRACTION = 0.3          # Verlet skin = 0.3 x the largest bounding radius
 DEEP_OVERLAP_FRACTION = 0.2  # overlap watchdog, fraction of the smaller semi-axis
 ENERGY_BLOWUP_FACTOR = 100.0
+AABB_DTH = 0.05             # [rad] angle quantum of the per-seed reference box (see _advance_range)
 BIRTH_RETRY_STEPS = 100
 MAX_CHUNK_STEPS = 5000
 
@@ -182,10 +183,31 @@ def _advance_range(lo, hi, commit, PT, WL, WG, PR, TB, fpar, ipar, hist_dt, gx, 
             continue
         if commit:
             _commit_one(i, dt, pos, th, vel, om, frc, trq, inv_m, inv_i, xnew, pos_prev)
-        if has_shapes and isdisc[i] == 0:
-            hx, hy = _aabb_half(th[i], shape[i, 0], shape[i, 1], shape[i, 2], shape[i, 3])
-            aabb[i, 0] = hx
-            aabb[i, 1] = hy
+        if has_shapes:
+            if isdisc[i] == 0:
+                thi = th[i]
+                aabb[i, 2] = math.cos(thi)
+                aabb[i, 3] = math.sin(thi)
+                # the exact box at the nearest multiple q*AABB_DTH of the angle (recomputed only when q
+                # changes, a pure function of theta, so resumed runs agree bitwise), grown by
+                # rb |theta - q*AABB_DTH|: rotating a shape by a moves its support values by <= rb |a|
+                q = math.floor(thi / AABB_DTH + 0.5)
+                if aabb[i, 7] == 0.0 or aabb[i, 6] != q:
+                    tq = q * AABB_DTH
+                    hx, hy = _aabb_half_cs(math.cos(tq), math.sin(tq), shape[i, 0], shape[i, 1],
+                                           shape[i, 2], shape[i, 3])
+                    aabb[i, 4] = hx
+                    aabb[i, 5] = hy
+                    aabb[i, 6] = q
+                    aabb[i, 7] = 1.0
+                grow = rb[i] * abs(thi - q * AABB_DTH)
+                aabb[i, 0] = aabb[i, 4] + grow
+                aabb[i, 1] = aabb[i, 5] + grow
+            else:  # a disc's box is its radius and any frame will do for its geometry
+                aabb[i, 0] = shape[i, 0]
+                aabb[i, 1] = shape[i, 0]
+                aabb[i, 2] = 1.0
+                aabb[i, 3] = 0.0
         m = mass[i]
         frc[i, 0] = m * gx
         frc[i, 1] = m * gy
@@ -330,7 +352,7 @@ def _rebuild(n, PT, NL, WL, WG, PR, skin, has_walls, counters):
         nb_j[e] = nb_j2[e]
         nb_hist[e, 0] = nb_hist2[e, 0]
         nb_hist[e, 1] = nb_hist2[e, 1]
-        for k in range(4):
+        for k in range(nb_warm.shape[1]):
             nb_warm[e, k] = nb_warm2[e, k]
     if has_walls:
         for i in range(n + 1):
@@ -339,7 +361,7 @@ def _rebuild(n, PT, NL, WL, WG, PR, skin, has_walls, counters):
             wl_w[e] = wl_w2[e]
             for k in range(3):
                 wl_hist[e, k] = wl_hist2[e, k]
-            for k in range(4):
+            for k in range(wl_warm.shape[1]):
                 wl_warm[e, k] = wl_warm2[e, k]
     for i in range(n):
         pos_ref[i, 0] = xnew[i, 0]

@@ -281,11 +281,12 @@ def rolling_torque(mur, fn, rroll, wrel, ieff, dt):
 # call a stand-in are not cached (a cached kernel would keep the stand-in after the real module
 # lands: Numba's cache only watches the file of the cached function itself).
 try:  # pragma: no cover - depends on the other helpers' modules
-    from solver.contact import _overlap_area, _pp_contact
+    from solver.contact import WARM_SIZE, _overlap_area, _pp_contact, _pp_contact_cs
 
     HAVE_PP_CONTACT = True
 except Exception:  # noqa: BLE001 - missing or mid-edit module: fall back to the refusal path
     HAVE_PP_CONTACT = False
+    WARM_SIZE = 10
 
     @njit(cache=False, fastmath=FASTMATH)
     def _overlap_area(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, tol, max_iter,
@@ -295,6 +296,11 @@ except Exception:  # noqa: BLE001 - missing or mid-edit module: fall back to the
     @njit(cache=False, fastmath=FASTMATH)
     def _pp_contact(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j,
                     method_id, tol, max_iter, warm):
+        return -1, 0.0, 1.0, 0.0, 0.0, 0.0
+
+    @njit(cache=False, fastmath=FASTMATH)
+    def _pp_contact_cs(xi, yi, thi, ci, si, Ai, Bi, n1i, n2i, xj, yj, thj, cj, sj, Aj, Bj, n1j, n2j,
+                       method_id, tol, max_iter, warm):
         return -1, 0.0, 1.0, 0.0, 0.0, 0.0
 
 try:  # pragma: no cover
@@ -461,7 +467,8 @@ def _pair_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
     frc (n, 2) [N] / trq (n,) [N m] at once. direct = False (prange blocks, each owning its rows):
     they are written per entry to ef (cap, 5) [F_x on i N, F_y on i N, torque on i N m, torque
     on j N m, overlap m] for the serial `_gather_pairs`. Always: ecode (cap,) int8 CODE_*, the
-    tangential springs hist (cap, 2) [m] and the narrow-phase warm starts warm (cap, 4).
+    tangential springs hist (cap, 2) [m] and the narrow-phase warm starts warm (cap, WARM_SIZE).
+    aabb (n, 4): box half-widths [m] and cos, sin of each non-disc seed's angle (pass 1).
     Discs (A = B, n1 = n2 = 2) use the analytic path (overlap r_i + r_j - d, normal along the
     centre line, point = the midpoint of the chord of the two circles) and cache their
     entry-constant dashpot coefficient c_n in warm[e, 0] (a disc pair never uses warm starts);
@@ -475,7 +482,7 @@ def _pair_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
     bad_i = -1
     bad_j = -1
     bad_d = 0.0
-    aw = np.zeros(4)  # cold scratch warm start of _overlap_area (NORMAL_AREA)
+    aw = np.zeros(WARM_SIZE)  # cold scratch warm start of _overlap_area (NORMAL_AREA)
     for i in range(lo, hi):
         e0 = start[i]
         e1 = start[i + 1]
@@ -526,10 +533,10 @@ def _pair_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
                         hist[e, 0] = 0.0
                         hist[e, 1] = 0.0
                     continue
-                code, delta, nx, ny, px, py = _pp_contact(
-                    xi, yi, th[i], shape[i, 0], shape[i, 1], shape[i, 2], shape[i, 3],
-                    pos[j, 0], pos[j, 1], th[j], shape[j, 0], shape[j, 1], shape[j, 2], shape[j, 3],
-                    method_id, tol, max_iter, warm[e])
+                code, delta, nx, ny, px, py = _pp_contact_cs(
+                    xi, yi, th[i], aabb[i, 2], aabb[i, 3], shape[i, 0], shape[i, 1], shape[i, 2],
+                    shape[i, 3], pos[j, 0], pos[j, 1], th[j], aabb[j, 2], aabb[j, 3], shape[j, 0],
+                    shape[j, 1], shape[j, 2], shape[j, 3], method_id, tol, max_iter, warm[e])
                 if code == 0:
                     ecode[e] = 0
                     hist[e, 0] = 0.0
@@ -853,8 +860,8 @@ def _area_force_many(pi, si_, pj, sj_, ka, method_id, tol, max_iter, code, out):
     """Elastic area-law force of N pairs, exactly as the engine's contact loop computes it
     (_pp_contact for the chord normal and midpoint, _overlap_area cold for A_ov and L; discs
     analytic). out (N, 9): [F_x on i, F_y on i, torque on i, torque on j, A_ov, L, n_x, n_y, U]."""
-    warm = np.zeros(4)
-    aw = np.zeros(4)
+    warm = np.zeros(WARM_SIZE)
+    aw = np.zeros(WARM_SIZE)
     for k in range(pi.shape[0]):
         xi = pi[k, 0]
         yi = pi[k, 1]

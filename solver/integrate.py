@@ -27,7 +27,6 @@ import numpy as np
 from numba import njit, prange
 
 from solver._jit import CACHE, FASTMATH
-from solver.shapes import _aabb_half
 
 __all__ = [
     "_predict_one",
@@ -40,7 +39,6 @@ __all__ = [
     "_predict_par",
     "_commit_par",
     "_kick_par",
-    "_aabb_range",
 ]
 
 
@@ -219,15 +217,3 @@ def _kick_par(n, nblk, dt, vel, om, frc, trq, inv_m, inv_i, alive):
         hi = min(n, lo + bs)
         _kick_range(lo, hi, dt, vel, om, frc, trq, inv_m, inv_i, alive)
 
-
-@njit(cache=CACHE, fastmath=FASTMATH)
-def _aabb_range(lo, hi, th, shape, isdisc, aabb):
-    """Exact half-widths (n, 2) [m] of every non-disc seed's rotated box (discs: the radius)."""
-    for i in range(lo, hi):
-        if isdisc[i]:
-            aabb[i, 0] = shape[i, 0]
-            aabb[i, 1] = shape[i, 0]
-        else:
-            hx, hy = _aabb_half(th[i], shape[i, 0], shape[i, 1], shape[i, 2], shape[i, 3])
-            aabb[i, 0] = hx
-            aabb[i, 1] = hy

@@ -40,11 +40,11 @@ Kernels (``@njit``; scalar in, scalar tuple out, no allocation) for ``engine``, 
   them where they are quarter-integers), else one ``pow``. Used by every kernel below.
 - ``_F_local(lx, ly, A, B, n1, n2) -> F``; ``_F(x, y, xc, yc, th, A, B, n1, n2) -> F`` (world point)
 - ``_inside(x, y, xc, yc, th, A, B, n1, n2) -> bool`` (``F < 0``)
-- ``_grad_local(lx, ly, A, B, n1, n2) -> (F, Fx, Fy)`` (local gradient)
+- ``_grad_local(lx, ly, A, B, n1, n2) -> (F, Fx, Fy)`` (local gradient); ``_grad_local_inv`` takes 1/A, 1/B
 - ``_to_local(x, y, xc, yc, c, s) -> (lx, ly)`` with ``c, s = cos th, sin th``
 - ``_support_local(A, B, n1, n2, dx, dy) -> (px, py, h)`` for a local unit direction
 - ``_support(xc, yc, th, A, B, n1, n2, dx, dy) -> (px, py, h)``: world support point and ``h`` about the centre
-- ``_aabb_half(th, A, B, n1, n2) -> (hx, hy)``
+- ``_aabb_half(th, A, B, n1, n2) -> (hx, hy)``; ``_aabb_half_cs(c, s, A, B, n1, n2)`` from cos/sin
 - ``_bounding_radius(A, B, n1, n2) -> r``
 - ``_boundary_local(t, A, B, n1, n2) -> (lx, ly)`` parametric point
 - ``_area(A, B, n1, n2)``, ``_polar_moment(A, B, n1, n2)``
@@ -121,6 +121,12 @@ def _pow_pos(a, e):
     squaring times sqrt(a) and/or sqrt(sqrt(a)). Agrees with ``a ** e`` to a few ulp (tests/test_fastpaths.py).
     Any other exponent: one ``pow``.
     """
+    if e == 2.0:  # the common n - 1 of n = 3 (and n of discs), without the quarter dispatch
+        return a * a
+    if e == 1.0:
+        return a
+    if e == 3.0:
+        return a * a * a
     t = 4.0 * e
     if 0.0 <= t <= POW_FAST_MAX:
         k = int(t)
@@ -170,11 +176,17 @@ def _inside(x, y, xc, yc, th, A, B, n1, n2):
 @njit(cache=CACHE, fastmath=FASTMATH)
 def _grad_local(lx, ly, A, B, n1, n2):
     """(F, dF/dx, dF/dy) at a local point."""
-    u = lx / A
-    v = ly / B
+    return _grad_local_inv(lx, ly, 1.0 / A, 1.0 / B, n1, n2)
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _grad_local_inv(lx, ly, iA, iB, n1, n2):
+    """``_grad_local`` from the reciprocal semi-axes iA = 1/A, iB = 1/B [1/m] (hot loops keep them)."""
+    u = lx * iA
+    v = ly * iB
     if n1 == 2.0:
         fu = u * u
-        gx = 2.0 * u / A
+        gx = 2.0 * u * iA
     else:
         au = abs(u)
         if au == 0.0:
@@ -183,10 +195,10 @@ def _grad_local(lx, ly, A, B, n1, n2):
         else:
             p = _pow_pos(au, n1 - 1.0)
             fu = p * au
-            gx = n1 * p / A * (1.0 if u > 0.0 else -1.0)
+            gx = n1 * p * iA * (1.0 if u > 0.0 else -1.0)
     if n2 == 2.0:
         fv = v * v
-        gy = 2.0 * v / B
+        gy = 2.0 * v * iB
     else:
         av = abs(v)
         if av == 0.0:
@@ -195,7 +207,7 @@ def _grad_local(lx, ly, A, B, n1, n2):
         else:
             p = _pow_pos(av, n2 - 1.0)
             fv = p * av
-            gy = n2 * p / B * (1.0 if v > 0.0 else -1.0)
+            gy = n2 * p * iB * (1.0 if v > 0.0 else -1.0)
     return fu + fv - 1.0, gx, gy
 
 
@@ -306,6 +318,12 @@ def _aabb_half(th, A, B, n1, n2):
     hx = _support_local(A, B, n1, n2, c, -s)[2]
     hy = _support_local(A, B, n1, n2, s, c)[2]
     return hx, hy
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _aabb_half_cs(c, s, A, B, n1, n2):
+    """``_aabb_half`` from the cosine c and sine s of the angle (callers that already have them)."""
+    return _support_local(A, B, n1, n2, c, -s)[2], _support_local(A, B, n1, n2, s, c)[2]
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)

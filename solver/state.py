@@ -9,7 +9,8 @@ Glossary (shared by every solver module; see also `solver/model.py`):
     i, j     pair ends (i < j in the half neighbour list); w a wall index; p a part index
     n_hat    unit contact normal from i to j (or to the wall);  delta overlap [m]
     hist     tangential spring [m] per list entry (and, for walls, the side of the wall)
-    warm     (4,) narrow-phase warm-start data per list entry (`warm[2] == 0`: cold)
+    warm     narrow-phase warm-start data per list entry (`warm[2] == 0`: cold): pairs
+             (`solver.contact.WARM_SIZE`,), walls (4,)
     status   (N,) int8 STATUS_*: unborn, alive, removed at a sensor, left the domain
 
 `Live` holds every per-particle array the kernels touch, `Lists` the pair and wall lists with
@@ -23,6 +24,8 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
+
+from solver.contact import WARM_SIZE
 
 __all__ = [
     "STATUS_UNBORN",
@@ -117,7 +120,9 @@ class Live:
         self.rm_reason = np.zeros(n, dtype=np.int8)
         self.pos_prev = self.pos.copy()
         self.xnew = self.pos.copy()
-        self.aabb = np.zeros((n, 2))
+        # [half-width x m, half-width y m, cos th, sin th, reference box hx m, hy m, its angle index q,
+        #  valid flag]: see solver.engine._advance_range
+        self.aabb = np.zeros((n, 8))
         self.fw = np.zeros((n, 3))
         self.wpow = np.zeros(n)
 
@@ -162,10 +167,10 @@ class Lists:
         cap = max(int(cap), 16)
         self.nb_j = np.zeros(cap, dtype=np.int64)
         self.nb_hist = np.zeros((cap, 2))
-        self.nb_warm = np.zeros((cap, 4))
+        self.nb_warm = np.zeros((cap, WARM_SIZE))
         self.nb_j2 = np.zeros(cap, dtype=np.int64)
         self.nb_hist2 = np.zeros((cap, 2))
-        self.nb_warm2 = np.zeros((cap, 4))
+        self.nb_warm2 = np.zeros((cap, WARM_SIZE))
         self.nb_start2 = np.zeros(self.n + 1, dtype=np.int64)
         self.ef = np.zeros((cap, 5))
         self.ecode = np.zeros(cap, dtype=np.int8)
@@ -260,7 +265,9 @@ class Lists:
         out.nb_start[:] = state["nb_start"]
         out.nb_j[:up] = state["nb_j"]
         out.nb_hist[:up] = state["nb_hist"]
-        out.nb_warm[:up] = state["nb_warm"]
+        w = np.asarray(state["nb_warm"])
+        if w.ndim == 2 and w.shape[1] == WARM_SIZE:
+            out.nb_warm[:up] = w  # else a checkpoint of an older layout: resume cold (flags 0)
         out.wl_start[:] = state["wl_start"]
         out.wl_w[:uw] = state["wl_w"]
         out.wl_hist[:uw] = state["wl_hist"]

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from solver import contact
-from solver.contact import METHOD_IDS, METHODS, NO_FALLBACK, _pp_contact, contact_batch, overlap_area_batch
+from solver.contact import (METHOD_IDS, METHODS, NO_FALLBACK, WARM_SIZE, _pp_contact, contact_batch,
+                            overlap_area_batch)
 from tests import naive
 
 RNG_SEED = 20260313
@@ -172,7 +173,7 @@ def test_warm_start_same_as_cold(pairs):
     pi, si, pj, sj = _stack(pairs)
     n = len(pairs)
     for m in ("intersection", "mtd"):
-        warm = np.zeros((n, 4))
+        warm = np.zeros((n, WARM_SIZE))
         cold = contact_batch(pi, si, pj, sj, method=m, tol=1e-12, warm=warm)
         disc = (si[:, 0] == si[:, 1]) & (sj[:, 0] == sj[:, 1]) & (si[:, 2:] == 2).all(1) & (sj[:, 2:] == 2).all(1)
         assert (warm[~disc, 2] != 0).all()  # the disc fast path keeps no warm data
@@ -194,17 +195,19 @@ def test_warm_start_same_as_cold(pairs):
 
 def test_warm_start_survives_separation_and_stale_data(pairs):
     pi, si, pj, sj, ref, _ = pairs[5]
-    warm = np.zeros(4)
+    warm = np.zeros(WARM_SIZE)
     res = _pp_contact(*pi, *si, *pj, *sj, METHOD_IDS["intersection"], 1e-10, 50, warm)
     assert res[0] == 1 and warm[2] != 0
     far = pj.copy()
     far[:2] += 10.0
     assert _pp_contact(*pi, *si, *far, *sj, METHOD_IDS["intersection"], 1e-10, 50, warm)[0] == 0
-    # garbage warm data must not change the answer
-    warm[:] = (0.3, 0.31, 3.0, 2.0)
-    res2 = _pp_contact(*pi, *si, *pj, *sj, METHOD_IDS["intersection"], 1e-10, 50, warm)
-    assert res2[0] == 1 and res2[1] == pytest.approx(res[1], rel=1e-9)
-    warm[:] = (0.3, 0.31, 3.0, 2.0)
+    # garbage warm data must not change the answer: stale crossings, a stale MTD angle, and an
+    # axis that does not separate them
+    for flags in (3.0, 4.0, 6.0, 8.0, 15.0):
+        warm[:] = (0.3, 0.31, flags, 2.0, 0.6, -0.8, 0.01, 0.02, 0.5, 0.5)
+        res2 = _pp_contact(*pi, *si, *pj, *sj, METHOD_IDS["intersection"], 1e-10, 50, warm)
+        assert res2[0] == 1 and res2[1] == pytest.approx(res[1], rel=1e-9)
+    warm[:] = (0.3, 0.31, 3.0, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     res3 = _pp_contact(*pi, *si, *pj, *sj, METHOD_IDS["mtd"], 1e-10, 50, warm)
     assert res3[0] in (1, 2)
 
@@ -265,7 +268,7 @@ def test_four_crossings_and_containment_are_handled():
 
 
 def test_kernel_contract_and_cheap_rejection():
-    warm = np.zeros(4)
+    warm = np.zeros(WARM_SIZE)
     args = (0.0, 0.0, 0.2, 1.0, 0.4, 3.0, 5.0)
     far = (3.0, 0.0, 0.0, 1.0, 0.4, 3.0, 5.0)
     res = _pp_contact(*args, *far, METHOD_IDS["intersection"], 1e-10, 50, warm)
@@ -276,7 +279,7 @@ def test_kernel_contract_and_cheap_rejection():
         assert _pp_contact(0.0, 0.0, 0.0, 1.0, 0.4, 3.0, 5.0, *box, METHOD_IDS[m], 1e-10, 50, warm)[0] == 0
     near = (1.5, 0.3, 1.0, 0.8, 0.3, 2.0, 6.0)
     for m in METHODS:
-        code, ov, nx, ny, px, py = _pp_contact(*args, *near, METHOD_IDS[m] | NO_FALLBACK, 1e-10, 50, np.zeros(4))
+        code, ov, nx, ny, px, py = _pp_contact(*args, *near, METHOD_IDS[m] | NO_FALLBACK, 1e-10, 50, np.zeros(WARM_SIZE))
         assert code in (-1, 0, 1)
         if code == 1:
             assert ov > 0 and abs(math.hypot(nx, ny) - 1.0) < 1e-12 and nx > 0
