@@ -139,6 +139,8 @@ W_TAU = 1     # warm[0:2] = tau_A, tau_B of the last cold solve
 W_MTD = 2     # warm[3] = MTD angle [rad]
 W_CHORD = 4   # warm[4:8] = A, B in i's local frame [m]; warm[8:10] = s_C, s_D along the bisector [m]
 W_AXIS = 8    # warm[4:6] = a separating world axis (unit) that held at the last call (pair apart)
+#: code of ``_pp_warm`` when the warm start did not decide the pair (never returned by ``_pp_contact``)
+NOT_HANDLED = 99
 #: default iteration bound of every 1-D / 2-D solve
 DEFAULT_MAX_ITER = 50
 #: Newton iterations allowed per crossing in a warm start before going cold
@@ -1099,6 +1101,32 @@ def _pp_contact(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, me
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
+def _pp_warm(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, method_id, tol, max_iter,
+             warm):
+    """The warm-start part of ``_pp_contact_cs`` on its own (a small kernel: the engine calls it
+    first, so the frequent case does not pay the large dispatcher's entry).
+
+    ``intersection`` with ``W_CHORD`` data: the warm chord (code 1 when it held). Any method with
+    ``W_AXIS`` data: the cached separating axis (code 0 when it still separates; else the flag is
+    cleared). Otherwise, or when the warm start did not hold: code ``NOT_HANDLED``, and the caller
+    runs ``_pp_contact_cs``. No bounding-circle test here (the caller has done it).
+    """
+    flags = int(warm[2])
+    method = method_id & 7
+    if method == _INTERSECTION and (flags & W_CHORD) != 0:
+        res = _warm_chord(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter,
+                          warm)
+        if res[0] == 1:
+            return res
+    elif method != _PAPER and (flags & W_AXIS) != 0:
+        # apart at the last call: the axis that separated them then usually still does (two support values)
+        if _separates(warm[4], warm[5], xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j):
+            return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+        warm[2] = 0.0
+    return NOT_HANDLED, 0.0, 0.0, 0.0, 0.0, 0.0
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
 def _pp_contact_cs(xi, yi, thi, ci, si, Ai, Bi, n1i, n2i, xj, yj, thj, cj, sj, Aj, Bj, n1j, n2j,
                    method_id, tol, max_iter, warm):
     """``_pp_contact`` with the cosines and sines of both angles given (the engine keeps them per
@@ -1114,18 +1142,11 @@ def _pp_contact_cs(xi, yi, thi, ci, si, Ai, Bi, n1i, n2i, xj, yj, thj, cj, sj, A
     if d2 >= rs * rs:
         warm[2] = 0.0
         return 0, 0.0, 0.0, 0.0, 0.0, 0.0
-    flags = int(warm[2])
-    if method == _INTERSECTION and (flags & W_CHORD) != 0:
-        # in contact at the last step: the warm chord first, before any rejection test
-        res = _warm_chord(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter,
-                          warm)
-        if res[0] == 1:
+    if method != _PAPER:
+        res = _pp_warm(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, method_id, tol,
+                       max_iter, warm)
+        if res[0] != NOT_HANDLED:
             return res
-    if method != _PAPER and (flags & W_AXIS) != 0:
-        # apart at the last call: the axis that separated them then usually still does (two support values)
-        if _separates(warm[4], warm[5], xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j):
-            return 0, 0.0, 0.0, 0.0, 0.0, 0.0
-        warm[2] = 0.0
     # the paper's bounding rectangles: exact axis-aligned boxes. For n1 != n2 outside the paper method,
     # the closed-form box of the enclosing shape with both exponents max(n1, n2) (|u|^n decreases with n,
     # so that shape contains this one) avoids the support Newton; it is exact whenever n1 == n2.

@@ -281,12 +281,19 @@ def rolling_torque(mur, fn, rroll, wrel, ieff, dt):
 # call a stand-in are not cached (a cached kernel would keep the stand-in after the real module
 # lands: Numba's cache only watches the file of the cached function itself).
 try:  # pragma: no cover - depends on the other helpers' modules
-    from solver.contact import WARM_SIZE, _overlap_area, _pp_contact, _pp_contact_cs
+    from solver.contact import (NOT_HANDLED, WARM_SIZE, _overlap_area, _pp_contact, _pp_contact_cs,
+                                _pp_warm)
 
     HAVE_PP_CONTACT = True
 except Exception:  # noqa: BLE001 - missing or mid-edit module: fall back to the refusal path
     HAVE_PP_CONTACT = False
     WARM_SIZE = 10
+    NOT_HANDLED = 99
+
+    @njit(cache=False, fastmath=FASTMATH)
+    def _pp_warm(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, method_id, tol,
+                 max_iter, warm):
+        return 99, 0.0, 1.0, 0.0, 0.0, 0.0
 
     @njit(cache=False, fastmath=FASTMATH)
     def _overlap_area(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, tol, max_iter,
@@ -533,10 +540,16 @@ def _pair_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
                         hist[e, 0] = 0.0
                         hist[e, 1] = 0.0
                     continue
-                code, delta, nx, ny, px, py = _pp_contact_cs(
-                    xi, yi, th[i], aabb[i, 2], aabb[i, 3], shape[i, 0], shape[i, 1], shape[i, 2],
-                    shape[i, 3], pos[j, 0], pos[j, 1], th[j], aabb[j, 2], aabb[j, 3], shape[j, 0],
-                    shape[j, 1], shape[j, 2], shape[j, 3], method_id, tol, max_iter, warm[e])
+                # the frequent warm cases first, through the small kernel
+                code, delta, nx, ny, px, py = _pp_warm(
+                    xi, yi, aabb[i, 2], aabb[i, 3], shape[i, 0], shape[i, 1], shape[i, 2], shape[i, 3],
+                    pos[j, 0], pos[j, 1], aabb[j, 2], aabb[j, 3], shape[j, 0], shape[j, 1], shape[j, 2],
+                    shape[j, 3], method_id, tol, max_iter, warm[e])
+                if code == NOT_HANDLED:
+                    code, delta, nx, ny, px, py = _pp_contact_cs(
+                        xi, yi, th[i], aabb[i, 2], aabb[i, 3], shape[i, 0], shape[i, 1], shape[i, 2],
+                        shape[i, 3], pos[j, 0], pos[j, 1], th[j], aabb[j, 2], aabb[j, 3], shape[j, 0],
+                        shape[j, 1], shape[j, 2], shape[j, 3], method_id, tol, max_iter, warm[e])
                 if code == 0:
                     ecode[e] = 0
                     hist[e, 0] = 0.0
