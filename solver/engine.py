@@ -104,6 +104,7 @@ from solver.model import NORMAL_AREA, NORMAL_HERTZ, NORMAL_LINEAR, Model
 from solver.motion import _part_pose, prepare_motion
 from solver.sensors import EV_COLS, _end_of_step
 from solver.shapes import _aabb_half_cs
+from solver.walls import wall_joints
 from solver.state import (COUNTER_NAMES, N_COUNTERS, STATUS_ALIVE, STATUS_LEFT_DOMAIN,
                           STATUS_REMOVED_SENSOR, STATUS_UNBORN, Frame, Lists, Live, Result)
 from solver.timestep import area_law_stiffness, check_dt, hertz_stiffness
@@ -156,7 +157,7 @@ def _advance_range(lo, hi, commit, PT, WL, WG, PR, TB, fpar, ipar, hist_dt, gx, 
     (pos, th, vel, om, frc, trq, shape, rb, isdisc, mass, inertia, inv_m, inv_i, mat, alive,
      minsemi, ids, aabb, pos_prev, xnew, pos_ref, fw, wpow, rm_reason) = PT
     wl_start, wl_w, wl_hist, wl_warm, wl_start2, wl_w2, wl_hist2, wl_warm2, wcode = WL
-    wall_kind, wall_params, wall_part, wall_mat, ginfo, gstart, gwall = WG
+    wall_kind, wall_params, wall_part, wall_mat, ginfo, gstart, gwall, wall_joint = WG
     (part_motion, part_center, part_t, part_omega, part_vel, kphi, koff, ppose, pcs, pmoving,
      pose_ref) = PR
     kn, kt, zeta, mu, mur = TB
@@ -216,7 +217,7 @@ def _advance_range(lo, hi, commit, PT, WL, WG, PR, TB, fpar, ipar, hist_dt, gx, 
         nc, nfb, nfail, pw, bad, bad_i, bad_w = _wall_rows(
             lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, alive, minsemi,
             wl_start, wl_w, wl_hist, wl_warm, wcode, frc, trq, wall_kind, wall_params, wall_part,
-            wall_mat, part_center, ppose, pcs, pmoving, kn, kt, zeta, mu, mur, ipar[0], tol,
+            wall_mat, wall_joint, part_center, ppose, pcs, pmoving, kn, kt, zeta, mu, mur, ipar[0], tol,
             ipar[2], dt, hist_dt, has_roll, deep)
     out[0] = nc
     out[1] = nfb
@@ -328,7 +329,7 @@ def _rebuild(n, PT, NL, WL, WG, PR, skin, has_walls, counters):
      minsemi, ids, aabb, pos_prev, xnew, pos_ref, fw, wpow, rm_reason) = PT
     nb_start, nb_j, nb_hist, nb_warm, nb_start2, nb_j2, nb_hist2, nb_warm2, ef, ecode = NL
     wl_start, wl_w, wl_hist, wl_warm, wl_start2, wl_w2, wl_hist2, wl_warm2, wcode = WL
-    wall_kind, wall_params, wall_part, wall_mat, ginfo, gstart, gwall = WG
+    wall_kind, wall_params, wall_part, wall_mat, ginfo, gstart, gwall, wall_joint = WG
     (part_motion, part_center, part_t, part_omega, part_vel, kphi, koff, ppose, pcs, pmoving,
      pose_ref) = PR
     cnt, need = _build_pairs(n, xnew, rb, alive, skin, nb_start, nb_j, nb_hist, nb_warm,
@@ -544,7 +545,12 @@ class _Setup:
         self.skin = SKIN_FRACTION * rbmax
         ginfo, gstart, gwall = build_wall_grid(wall_kind, wall_params, wall_part, P,
                                                rbmax + self.skin, 2.0 * rbmax + self.skin)
-        self.WG = (wall_kind, wall_params, wall_part, wmat, ginfo, gstart, gwall)
+        # wall ends shared by two walls of a part (polyline vertices): the joint rule of _wall_rows
+        wall_joint = np.zeros((0, 2), dtype=np.int64)
+        if W:
+            joint, smooth = wall_joints(wall_kind, wall_params, wall_part)
+            wall_joint = np.where(joint >= 0, 2 * joint + smooth, -1).astype(np.int64)
+        self.WG = (wall_kind, wall_params, wall_part, wmat, ginfo, gstart, gwall, wall_joint)
         self.ppose = np.zeros((P, 6))
         self.pcs = np.zeros((P, 2))
         self.pcs[:, 0] = 1.0

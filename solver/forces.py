@@ -667,8 +667,8 @@ def _gather_pairs(n, start, nj, ef, ecode, frc, trq):
 @njit(cache=EXT_CACHE, fastmath=FASTMATH)
 def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, alive, minsemi,
                wstart, ww, whist, wwarm, wcode, frc, trq, wall_kind, wall_params, wall_part,
-               wall_mat, part_center, ppose, pcs, pmoving, kn, kt, zeta, mu, mur, law, tol,
-               max_iter, dt, hist_dt, has_roll, deep_frac):
+               wall_mat, wall_joint, part_center, ppose, pcs, pmoving, kn, kt, zeta, mu, mur, law,
+               tol, max_iter, dt, hist_dt, has_roll, deep_frac):
     """Wall contact forces of live particles lo <= i < hi, ADDED to frc (n, 2) [N] and
     trq (n,) [N m] (each row owned by one thread: no race).
 
@@ -678,6 +678,12 @@ def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
     rotated back. The wall velocity at the contact point, v_w = v_off + w x (p - c - offset),
     enters the relative velocity. Updates wcode (cap,) CODE_*, whist (cap, 3) (spring [m, m] and
     the side of the wall the centre is on, for the tunnelling check) and wwarm (cap, 4).
+    Joints (wall_joint (W, 2) int64: 2 x the wall sharing that end + 1 if the joint is smooth,
+    or -1; `solver.walls.wall_joints`): a particle's wall contacts are found first for all its
+    entries, then a vertex contact at a shared end is dropped when the other wall has a face
+    contact with the particle (its face carries the seed there) or a vertex contact at the same
+    joint and a lower index, and of two face contacts across a smooth joint the shallower is
+    dropped (both full curves span the same overlap); then the forces.
     Returns (contacts, fallbacks, failures, power of the parts on the particles W,
     bad_code (0, CODE_DEEP or CODE_TUNNEL), bad_i, bad_wall).
     """
@@ -688,6 +694,13 @@ def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
     bad = 0
     bad_i = -1
     bad_w = -1
+    maxe = 0
+    for i in range(lo, hi):
+        if wstart[i + 1] - wstart[i] > maxe:
+            maxe = wstart[i + 1] - wstart[i]
+    # per entry of the current particle: code, delta, n (part frame), point (part frame), vertex end
+    # (-1 face / no contact, 0 first end, 1 last end)
+    gs = np.empty((max(maxe, 1), 7))
     for i in range(lo, hi):
         e0 = wstart[i]
         e1 = wstart[i + 1]
@@ -721,6 +734,8 @@ def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
                 ly = y
                 lth = th[i]
             code = 1
+            sp = 0.5
+            inside = True
             if isdisc[i] != 0 and kind <= 1:
                 r = rb[i]
                 if kind == 0:
@@ -754,6 +769,89 @@ def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
                 code, delta, nlx, nly, plx, ply = _wall_contact(
                     lx, ly, lth, shape[i, 0], shape[i, 1], shape[i, 2], shape[i, 3], kind,
                     wall_params[w], tol, max_iter, wwarm[e])
+            vend = -1.0
+            if code > 0:
+                if isdisc[i] != 0 and kind <= 1:
+                    if kind == 0:
+                        if sp <= 0.0:
+                            vend = 0.0
+                        elif sp >= 1.0:
+                            vend = 1.0
+                    elif not inside:
+                        # the foot is an end: the first one exactly when it is the point _arc_closest
+                        # computes for a0 (same expression, so the same bits)
+                        first = (plx == wall_params[w, 0] + wall_params[w, 2] * math.cos(wall_params[w, 3])
+                                 and ply == wall_params[w, 1] + wall_params[w, 2] * math.sin(wall_params[w, 3]))
+                        vend = 0.0 if first else 1.0
+                elif wwarm[e, 2] >= 2.0:
+                    vend = wwarm[e, 2] - 2.0
+            k = e - e0
+            gs[k, 0] = code
+            gs[k, 1] = delta
+            gs[k, 2] = nlx
+            gs[k, 3] = nly
+            gs[k, 4] = plx
+            gs[k, 5] = ply
+            gs[k, 6] = vend
+        # the joint rule (wall_joint[w, end] = 2 * neighbour + smooth, or -1): drop a vertex contact
+        # that a neighbour's face (or a lower-index neighbour's vertex at the same joint) covers, and
+        # of two face contacts across a smooth joint the shallower (ties: the higher index)
+        for k in range(e1 - e0):
+            if gs[k, 0] <= 0.0:
+                continue
+            w = ww[e0 + k]
+            if gs[k, 6] >= 0.0:
+                v = wall_joint[w, int(gs[k, 6])]
+                if v < 0:
+                    continue
+                w2 = v >> 1
+                for k2 in range(e1 - e0):
+                    if ww[e0 + k2] != w2 or gs[k2, 0] <= 0.0:
+                        continue
+                    if gs[k2, 6] < 0.0:
+                        gs[k, 0] = 0.0
+                    elif w2 < w and (wall_joint[w2, int(gs[k2, 6])] >> 1) == w:
+                        gs[k, 0] = 0.0
+                    break
+            else:
+                for end in range(2):
+                    v = wall_joint[w, end]
+                    if v < 0 or (v & 1) == 0:
+                        continue
+                    w2 = v >> 1
+                    for k2 in range(e1 - e0):
+                        if ww[e0 + k2] == w2 and gs[k2, 0] > 0.0 and gs[k2, 6] < 0.0:
+                            if gs[k2, 1] > gs[k, 1] or (gs[k2, 1] == gs[k, 1] and w2 < w):
+                                gs[k, 0] = 0.0
+                            break
+        for e in range(e0, e1):
+            w = ww[e]
+            p = wall_part[w]
+            kind = wall_kind[w]
+            cx = part_center[p, 0]
+            cy = part_center[p, 1]
+            mov = pmoving[p] != 0
+            if mov:
+                c = pcs[p, 0]
+                s = pcs[p, 1]
+                ux = x - cx - ppose[p, 1]
+                uy = y - cy - ppose[p, 2]
+                lx = c * ux + s * uy + cx
+                ly = -s * ux + c * uy + cy
+                lth = th[i] - ppose[p, 0]
+            else:
+                c = 1.0
+                s = 0.0
+                lx = x
+                ly = y
+                lth = th[i]
+            k = e - e0
+            code = int(gs[k, 0])
+            delta = gs[k, 1]
+            nlx = gs[k, 2]
+            nly = gs[k, 3]
+            plx = gs[k, 4]
+            ply = gs[k, 5]
             if code == 0:
                 wcode[e] = 0
                 whist[e, 0] = 0.0

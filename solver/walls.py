@@ -44,9 +44,9 @@ below the deepest point and ``|CD|`` is smaller (ellipse 3:1.5 mm at 0.5 rad, su
 ``|CD|`` = 0.985 of it; 1:4 ellipse: 0.947; n = 10 seed: 0.933). We return the paper's ``|CD|``; the
 support point is used only for the exact apart test and the seed point.
 
-Consequences to know: a polyline joint is shared by two walls, so a seed straddling it gets a face
-contact from one and a vertex contact from the other (their sum is continuous but up to twice one
-face's overlap at the instant ``D`` passes the joint). One contact per (particle, wall): if the full
+Consequences to know: a polyline joint is shared by two walls, so on its own each wall would give a
+seed straddling it a contact (a face contact and a vertex contact, or two face contacts), counting
+the overlap twice; the engine's joint rule (below) keeps one. One contact per (particle, wall): if the full
 curve cuts the particle in four points (a long or flat seed across a tight curve, e.g. a 4 x 1 mm
 n = 10 seed in a cell of radius < ~8 mm), the region around the seed point found first is used.
 Degenerate input: a circle or ellipse lying wholly inside the particle (no crossing at all) gives
@@ -81,7 +81,14 @@ or a module constant):
   did not converge in ``max_iter``, or a concentric circle inside a disc).
 - ``_wall_bbox(kind, params) -> (xmin, ymin, xmax, ymax)`` exact box of the wall curve (its span).
 
-Public: :func:`wall_contact_batch`, :func:`wall_bbox`.
+Public: :func:`wall_contact_batch`, :func:`wall_bbox`, :func:`wall_endpoints`, :func:`wall_joints`.
+
+Joints (polyline vertices, chains of arcs): the engine drops a vertex contact at a wall end that
+another wall of the same part shares when that wall has a face contact with the same seed (its face
+already carries the seed there: the vertex would count the overlap twice), of two vertex contacts
+at one joint keeps the one of the lower wall index, and at a smooth joint (``SMOOTH_JOINT_DEG``)
+of two face contacts keeps the deeper one (ties: the lower index), because each face's full curve
+then spans the same overlap (``solver.forces._wall_rows``).
 """
 
 from __future__ import annotations
@@ -95,7 +102,8 @@ from solver._jit import CACHE, FASTMATH
 from solver.model import WALL_ARC, WALL_ELLIPSE_ARC, WALL_SEGMENT
 from solver.shapes import _grad_local, _support_local, check_shapes
 
-__all__ = ["wall_contact_batch", "wall_bbox", "WALL_MARCH_MAX", "WALL_SCAN", "WALL_SCAN_CONE"]
+__all__ = ["wall_contact_batch", "wall_bbox", "wall_endpoints", "wall_tangents", "wall_joints",
+           "WALL_MARCH_MAX", "WALL_SCAN", "WALL_SCAN_CONE", "JOINT_TOL", "SMOOTH_JOINT_DEG"]
 
 #: Bound on the marching steps that bracket a crossing along an arc (step doubles each time).
 WALL_MARCH_MAX = 64
@@ -111,6 +119,11 @@ _TWO_PI = 2.0 * math.pi
 
 _MODE_LINE = 0
 _MODE_CONIC = 1
+#: Two wall ends closer than this [m] (on one part) are one joint (a polyline vertex, a chain of arcs)
+JOINT_TOL = 1e-7
+#: A joint whose two walls meet within this angle [deg] of a straight continuation is smooth (a
+#: tangent line-arc joint, a flattened curve): there two face contacts describe one overlap
+SMOOTH_JOINT_DEG = 20.0
 
 
 # ----------------------------------------------------------------------------------------------- helpers
@@ -274,24 +287,26 @@ def _pick_case(uA, uB, uD, lo, hi, periodic):
     """Decide the paper's case from the full-curve chord (uA < uD < uB) and the span.
 
     Line (``periodic`` False): span ``[lo, hi]``. Conic: span from ``lo`` CCW by ``hi - lo`` (<= 2 pi).
-    Returns ``(case, u_end)``: case 0 apart, 1 face, 2 vertex at parameter ``u_end``.
+    Returns ``(case, u_end, end)``: case 0 apart, 1 face, 2 vertex at parameter ``u_end``, which is
+    the span's first end (``end`` 0) or its last (``end`` 1).
     """
     if not periodic:
         if uB <= lo or uA >= hi:
-            return 0, 0.0
+            return 0, 0.0, 0
         if lo <= uD <= hi:
-            return 1, 0.0
+            return 1, 0.0, 0
         if uD < lo:
-            return 2, lo
-        return 2, hi
+            return 2, lo, 0
+        return 2, hi, 1
     span = hi - lo
     if span >= _TWO_PI * (1.0 - 1e-12):
-        return 1, 0.0
+        return 1, 0.0, 0
     if _mod2pi(uD - lo) <= span:
-        return 1, 0.0
+        return 1, 0.0, 0
     width = uB - uA
     best = 0
     u_end = 0.0
+    end = 0
     dbest = 1e300
     r0 = _mod2pi(lo - uA)
     if 0.0 < r0 < width:
@@ -304,7 +319,8 @@ def _pick_case(uA, uB, uD, lo, hi, periodic):
         if abs(u1 - uD) < dbest:
             best = 2
             u_end = u1
-    return best, u_end
+            end = 1
+    return best, u_end, end
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
@@ -399,13 +415,13 @@ def _seg_local(A, B, n1, n2, p0x, p0y, p1x, p1y, disc, tol, max_iter, warm):
         if not okc:
             warm[2] = 0.0
             return -1, 0.0, 0.0, 0.0, 0.0, 0.0
-    case, u_end = _pick_case(sA, sB, sE, 0.0, L, False)
+    case, u_end, end = _pick_case(sA, sB, sE, 0.0, L, False)
     if case == 0:
         warm[2] = 0.0
         return 0, 0.0, 0.0, 0.0, 0.0, 0.0
     warm[0] = sA
     warm[1] = sB
-    warm[2] = 1.0
+    warm[2] = 1.0 if case == 1 else 2.0 + end
     warm[3] = sE
     ex = p0x + sE * tx
     ey = p0y + sE * ty
@@ -776,13 +792,13 @@ def _conic_local(A, B, n1, n2, cx, cy, Mx, My, mx, my, a0, a1, disc, circle, tol
         if not okc:
             warm[2] = 0.0
             return -1, 0.0, 0.0, 0.0, 0.0, 0.0
-    case, u_end = _pick_case(uA, uB, uD, a0, a1, True)
+    case, u_end, end = _pick_case(uA, uB, uD, a0, a1, True)
     if case == 0:
         warm[2] = 0.0
         return 0, 0.0, 0.0, 0.0, 0.0, 0.0
     warm[0] = uA
     warm[1] = uB
-    warm[2] = 1.0
+    warm[2] = 1.0 if case == 1 else 2.0 + end
     warm[3] = uD
     delta = tC - tD
     if case == 1:
@@ -814,7 +830,8 @@ def _wall_contact(x, y, th, A, B, n1, n2, kind, params, tol, max_iter, warm):
         x, y: particle centre [m]; th: orientation [rad]; A, B [m], n1, n2: shape.
         kind: one of ``WALL_*``; params: (8,) float64 row (solver.model).
         tol: tolerance relative to the particle size max(A, B); max_iter: bound on every solve.
-        warm: (4,) float64 in/out ``[uA, uB, flag, uD]`` (flag 0: cold).
+        warm: (4,) float64 in/out ``[uA, uB, flag, uD]``: flag 0 cold (or apart); after a contact 1 for
+            a face contact, 2 / 3 for a vertex contact at the wall's first / last end (``wall_joints``).
 
     Returns:
         ``(code, overlap [m], nx, ny, px [m], py [m])``: normal from the particle to the wall, point
@@ -1007,3 +1024,113 @@ def wall_bbox(wall_kind, wall_params):
     out = np.empty((len(kind), 4))
     _wall_bbox_many(kind, params, out)
     return out
+
+
+def wall_endpoints(wall_kind, wall_params):
+    """First and last end of every wall curve (segment ends; arc ends at a0 and a1, CCW).
+
+    Returns:
+        (W, 2, 2) float64 [m]: ``[w, end, (x, y)]``, end 0 first, 1 last (the span's order).
+    """
+    kind, p = _check_walls(wall_kind, wall_params)
+    out = np.zeros((len(kind), 2, 2))
+    for w, k in enumerate(kind):
+        if k == WALL_SEGMENT:
+            out[w] = p[w, 0:4].reshape(2, 2)
+        elif k == WALL_ARC:
+            for e, a in enumerate((p[w, 3], p[w, 4])):
+                out[w, e] = (p[w, 0] + p[w, 2] * math.cos(a), p[w, 1] + p[w, 2] * math.sin(a))
+        else:
+            mx, my, ratio = p[w, 2], p[w, 3], p[w, 4]
+            for e, t in enumerate((p[w, 5], p[w, 6])):
+                out[w, e] = (p[w, 0] + mx * math.cos(t) - ratio * my * math.sin(t),
+                             p[w, 1] + my * math.cos(t) + ratio * mx * math.sin(t))
+    return out
+
+
+def wall_tangents(wall_kind, wall_params):
+    """Unit tangent of every wall at its two ends, pointing along the span (first to last end).
+
+    Returns:
+        (W, 2, 2) float64: ``[w, end, (tx, ty)]``.
+    """
+    kind, p = _check_walls(wall_kind, wall_params)
+    out = np.zeros((len(kind), 2, 2))
+    for w, k in enumerate(kind):
+        if k == WALL_SEGMENT:
+            d = p[w, 2:4] - p[w, 0:2]
+            nrm = float(np.hypot(*d))
+            out[w, :] = d / nrm if nrm > 0.0 else (1.0, 0.0)
+        elif k == WALL_ARC:
+            for e, a in enumerate((p[w, 3], p[w, 4])):
+                out[w, e] = (-math.sin(a), math.cos(a))
+        else:
+            mx, my, ratio = p[w, 2], p[w, 3], p[w, 4]
+            for e, t in enumerate((p[w, 5], p[w, 6])):
+                v = np.array((-mx * math.sin(t) - ratio * my * math.cos(t),
+                              -my * math.sin(t) + ratio * mx * math.cos(t)))
+                out[w, e] = v / np.hypot(*v)
+    return out
+
+
+def wall_joints(wall_kind, wall_params, wall_part=None, tol=JOINT_TOL):
+    """The other wall sharing each wall end (on the same part), for the engine's joint rule.
+
+    Args:
+        wall_kind (W,), wall_params (W, 8): as in ``solver.model``; wall_part (W,) int64 (default: one
+        part); tol [m]: ends closer than this are one joint.
+
+    Returns:
+        ``(joint, smooth)``: joint (W, 2) int64, ``[w, end]`` = index of a wall with an end within
+        ``tol`` of that end, or -1 (where three or more ends meet, the nearest other wall, then the
+        lowest index; a closed full circle (span 2 pi) has no ends); smooth (W, 2) bool, True where
+        the two walls meet within ``SMOOTH_JOINT_DEG`` of a straight continuation.
+    """
+    kind, p = _check_walls(wall_kind, wall_params)
+    W = len(kind)
+    part = np.zeros(W, dtype=np.int64) if wall_part is None else np.asarray(wall_part, dtype=np.int64)
+    ends = wall_endpoints(kind, p).reshape(-1, 2)
+    closed = np.zeros(W, dtype=bool)
+    closed[kind == WALL_ARC] = (p[kind == WALL_ARC, 4] - p[kind == WALL_ARC, 3]) >= _TWO_PI * (1.0 - 1e-12)
+    closed[kind == WALL_ELLIPSE_ARC] = ((p[kind == WALL_ELLIPSE_ARC, 6] - p[kind == WALL_ELLIPSE_ARC, 5])
+                                       >= _TWO_PI * (1.0 - 1e-12))
+    out = np.full((W, 2), -1, dtype=np.int64)
+    if W < 2:
+        return out, np.zeros((W, 2), dtype=bool)
+    owner = np.repeat(np.arange(W), 2)
+    # sort the 2W ends along x to compare only neighbours within tol
+    order = np.argsort(ends[:, 0], kind="stable")
+    xs = ends[order, 0]
+    for a_pos, a in enumerate(order):
+        wa = owner[a]
+        if closed[wa]:
+            continue
+        best = -1
+        best_d = np.inf
+        b_pos = a_pos + 1
+        while b_pos < len(order) and xs[b_pos] - xs[a_pos] <= tol:
+            b_pos += 1
+        lo = a_pos - 1
+        while lo >= 0 and xs[a_pos] - xs[lo] <= tol:
+            lo -= 1
+        for c in order[lo + 1:b_pos]:
+            wc = owner[c]
+            if wc == wa or closed[wc] or part[wc] != part[wa]:
+                continue
+            d = float(np.hypot(*(ends[c] - ends[a])))
+            if d <= tol and (d < best_d or (d == best_d and wc < best)):
+                best, best_d = int(wc), d
+        out[wa, a % 2] = best
+    # smooth joints: the two walls leave the joint in nearly opposite directions
+    tan = wall_tangents(kind, p)
+    smooth = np.zeros((W, 2), dtype=bool)
+    for w in range(W):
+        for e in range(2):
+            w2 = out[w, e]
+            if w2 < 0:
+                continue
+            e2 = int(np.argmin(np.hypot(*(ends.reshape(W, 2, 2)[w2] - ends.reshape(W, 2, 2)[w, e]).T)))
+            away = tan[w, e] * (1.0 if e == 0 else -1.0)
+            away2 = tan[w2, e2] * (1.0 if e2 == 0 else -1.0)
+            smooth[w, e] = float(away @ away2) <= -math.cos(math.radians(SMOOTH_JOINT_DEG))
+    return out, smooth
