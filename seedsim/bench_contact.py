@@ -17,7 +17,13 @@ restored before each pass.
 
 Row keys: ``method, tol, ns_per_contact, ns_per_contact_warm, overlap_rel_err_median,
 overlap_rel_err_max, normal_err_deg_max, warm_overlap_rel_err_max, failures, missed, fallbacks, n_pairs,
-ref_check_rel_err_max, ns_per_apart, false_contacts``. ``ns_per_apart`` times the same pairs moved
+ref_check_rel_err_max, ns_per_apart, false_contacts``.
+
+``engine_warm(...)``: the warm start as the engine uses it, on the settled pile of
+``seedsim bench speed`` (superellipses A/B = 1.25, n = 3): the pair list and warm data of the
+state after ``pre_steps`` steps, every pair moved on by one step of its velocity, then the
+engine's own call sequence (``_pp_warm``, the full kernel only when the warm start did not
+decide) timed over the contact pairs and over the apart pairs. ``ns_per_apart`` above times the same pairs moved
 apart along their centre line to a gap of 1e-3 … 3e-2 of the size (near misses that pass the box test
 of a broad phase); ``false_contacts`` counts those reported in contact. ``failures`` counts code -1; ``missed`` counts pairs reported apart although
 the reference overlaps; ``fallbacks`` counts code 2.
@@ -30,7 +36,7 @@ import time
 
 import numpy as np
 
-__all__ = ["run", "plot", "format_table", "make_pairs", "REF_TOL"]
+__all__ = ["run", "engine_warm", "plot", "format_table", "make_pairs", "REF_TOL"]
 
 #: tolerance of the reference solves
 REF_TOL = 1e-14
@@ -185,6 +191,71 @@ def run(methods=None, tols=(1e-6, 1e-8, 1e-10), n_pairs=20000, seed=0, repeat=3,
                 row["failures"] += int((code_w == -1).sum())
             rows.append(row)
     return rows
+
+
+def engine_warm(n=1000, pre_steps=40000, repeat=20):
+    """Warm narrow phase in the engine's setting (module docstring). Returns a dict with
+    ``n, pre_steps, pairs, contacts, ns_per_warm_contact, ns_per_apart_pair, cold_fraction``
+    (the share of contact pairs the warm start handed to the cold path)."""
+    from numba import njit
+
+    from seedsim import bench_speed
+    from solver.contact import METHOD_IDS, NOT_HANDLED, _pp_contact_cs, _pp_warm
+    from solver.engine import simulate
+
+    frames = []
+    m = bench_speed.build_model(n, "superellipses", duration_steps=pre_steps)
+    res = simulate(m, on_frame=lambda f: frames.__setitem__(slice(None), [f]))
+    if res.status != "finished":
+        raise RuntimeError(f"bench pre-run failed: {res.message}")
+    st = frames[-1].state
+    a, b = bench_speed._superellipse_axes()
+    dt = bench_speed.DT
+    pos = st["live_pos"] + dt * st["live_vel"]
+    th = st["live_theta"] + dt * st["live_omega"]
+    cs = np.column_stack([np.cos(th), np.sin(th)])
+    start = st["nb_start"]
+    ii = np.repeat(np.arange(len(start) - 1), np.diff(start))
+    jj = np.asarray(st["nb_j"])
+    warm0 = np.asarray(st["nb_warm"])
+    in_contact = (warm0[:, 2].astype(np.int64) & 4) != 0
+    apart = (warm0[:, 2].astype(np.int64) & 8) != 0
+    mid = METHOD_IDS["intersection"]
+
+    @njit(cache=False)
+    def loop(ii, jj, pos, th, cs, a, b, warm, cold):
+        acc = 0.0
+        for e in range(ii.size):
+            i = ii[e]
+            j = jj[e]
+            r = _pp_warm(pos[i, 0], pos[i, 1], cs[i, 0], cs[i, 1], a, b, 3.0, 3.0, pos[j, 0], pos[j, 1],
+                         cs[j, 0], cs[j, 1], a, b, 3.0, 3.0, mid, 1e-10, 50, warm[e])
+            if r[0] == NOT_HANDLED:
+                cold[0] += 1
+                r = _pp_contact_cs(pos[i, 0], pos[i, 1], th[i], cs[i, 0], cs[i, 1], a, b, 3.0, 3.0,
+                                   pos[j, 0], pos[j, 1], th[j], cs[j, 0], cs[j, 1], a, b, 3.0, 3.0, mid,
+                                   1e-10, 50, warm[e])
+            acc += r[1]
+        return acc
+
+    out = {"n": int(n), "pre_steps": int(pre_steps), "pairs": int(len(jj)),
+           "contacts": int(in_contact.sum())}
+    for key, sel in (("ns_per_warm_contact", in_contact), ("ns_per_apart_pair", apart)):
+        cold = np.zeros(1, dtype=np.int64)
+        w0 = np.ascontiguousarray(warm0[sel])
+        i2, j2 = ii[sel], jj[sel]
+        loop(i2, j2, pos, th, cs, a, b, w0.copy(), cold)
+        best = math.inf
+        for _ in range(repeat):
+            w = w0.copy()
+            cold[0] = 0
+            t0 = time.perf_counter()
+            loop(i2, j2, pos, th, cs, a, b, w, cold)
+            best = min(best, time.perf_counter() - t0)
+        out[key] = best * 1e9 / max(int(sel.sum()), 1)
+        if key == "ns_per_warm_contact":
+            out["cold_fraction"] = float(cold[0]) / max(int(sel.sum()), 1)
+    return out
 
 
 def format_table(rows) -> str:

@@ -304,12 +304,16 @@ def bench_contact(
     as_json: bool = typer.Option(False, "--json", help="Print rows as JSON."),
     n_pairs: int = typer.Option(20000, "--pairs", help="Random overlapping pairs."),
     plot: Optional[Path] = typer.Option(None, "--plot", help="Write the time-against-error plot."),
+    engine: bool = typer.Option(False, "--engine",
+                                help="Instead: the warm start as the engine uses it, on the settled pile."),
 ) -> None:
     """Every narrow-phase method x tolerance: ns per contact, error, failures."""
 
     def body():
         from seedsim import bench_contact
 
+        if engine:
+            return [bench_contact.engine_warm()]
         rows = bench_contact.run(n_pairs=n_pairs)
         if plot is not None:
             bench_contact.plot(rows, plot)

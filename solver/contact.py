@@ -1095,8 +1095,16 @@ def _pp_contact(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, me
         (code, overlap [m], nx, ny, px [m], py [m]); code 0 apart, 1 contact, 2 contact after a
         fallback, -1 every method failed. The normal points from i to j.
     """
-    return _pp_contact_cs(xi, yi, thi, math.cos(thi), math.sin(thi), Ai, Bi, n1i, n2i,
-                          xj, yj, thj, math.cos(thj), math.sin(thj), Aj, Bj, n1j, n2j,
+    ci = math.cos(thi)
+    si = math.sin(thi)
+    cj = math.cos(thj)
+    sj = math.sin(thj)
+    if warm[2] != 0.0:
+        res = _pp_warm(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, method_id, tol,
+                       max_iter, warm)
+        if res[0] != NOT_HANDLED:
+            return res
+    return _pp_contact_cs(xi, yi, thi, ci, si, Ai, Bi, n1i, n2i, xj, yj, thj, cj, sj, Aj, Bj, n1j, n2j,
                           method_id, tol, max_iter, warm)
 
 
@@ -1118,6 +1126,7 @@ def _pp_warm(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j,
                           warm)
         if res[0] == 1:
             return res
+        warm[2] = float(flags & ~W_CHORD)  # it did not hold: the cold path decides (and is not retried)
     elif method != _PAPER and (flags & W_AXIS) != 0:
         # apart at the last call: the axis that separated them then usually still does (two support values)
         if _separates(warm[4], warm[5], xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j):

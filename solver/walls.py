@@ -706,6 +706,38 @@ def _conic_local(A, B, n1, n2, cx, cy, Mx, My, mx, my, a0, a1, disc, circle, tol
         if (inside and rho + rb / b_min < 1.0) or (not inside and rho - rb / b_min > 1.0):
             warm[2] = 0.0
             return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+        if circle:
+            # support-function certificate, one support value: with d = centre - circle centre and
+            # q = p - centre, |p - c|^2 = |d|^2 + 2 d.q + |q|^2, d.q <= |d| h(u) (u = d / |d|) and
+            # |q| <= rb: inside, max |p - c| <= sqrt(|d|^2 + 2 |d| h(u) + rb^2) < r means apart;
+            # outside, min |p - c| >= sqrt(|d|^2 - 2 |d| h(-u)) > r means apart. Nearly exact for a
+            # seed by a large drum or wheel (error ~ rb^2 / 2|d|), where the bounding circle is not.
+            dcen = math.sqrt(cx * cx + cy * cy)
+            r2 = abs(det)
+            if dcen > 0.0:
+                if inside:
+                    h = _support_local(A, B, n1, n2, -cx / dcen, -cy / dcen)[2]
+                    if dcen * dcen + 2.0 * dcen * h + rb * rb < r2:
+                        warm[2] = 0.0
+                        return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+                else:
+                    h = _support_local(A, B, n1, n2, cx / dcen, cy / dcen)[2]
+                    if dcen * dcen - 2.0 * dcen * h > r2:
+                        warm[2] = 0.0
+                        return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+            # angular certificate for a short arc (a cell's rounded edge): seen from the circle's
+            # centre the particle lies within asin(rb / |d|) of its centre's angle; if the span is
+            # farther round than that, no particle point is on the arc (and D, a particle point
+            # between the crossings, cannot be either)
+            span = a1 - a0
+            if dcen > rb and span < _TWO_PI * (1.0 - 1e-12):
+                phi = math.atan2(-cy, -cx) - math.atan2(My, Mx)  # wall-frame angle of the centre
+                rel = _mod2pi(phi - a0)
+                if rel > span:
+                    gap = min(rel - span, _TWO_PI - rel)
+                    if gap > math.asin(rb / dcen) * (1.0 + 1e-9) + 1e-12:
+                        warm[2] = 0.0
+                        return 0, 0.0, 0.0, 0.0, 0.0, 0.0
         found = False
         us = 0.0
         if warm[2] != 0.0:

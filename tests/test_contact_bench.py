@@ -34,3 +34,13 @@ def test_make_pairs_overlap_as_requested():
     # the MTD depth never exceeds the penetration along the approach direction
     size = np.minimum(si[:, 1], sj[:, 1])
     assert (r.overlap <= frac * size * (1 + 1e-6) + 1e-12).all()
+
+
+def test_engine_warm_reports_the_engine_call_sequence():
+    """The engine-setting warm benchmark runs a small settled pile: most contacts stay warm, and
+    the rows are complete (speed itself is recorded in BENCHMARKS.md, never asserted)."""
+    r = bench_contact.engine_warm(n=200, pre_steps=12000, repeat=1)
+    assert r["pairs"] > r["contacts"] > 50
+    assert 0.0 <= r["cold_fraction"] < 0.2
+    assert math.isfinite(r["ns_per_warm_contact"]) and r["ns_per_warm_contact"] > 0.0
+    assert math.isfinite(r["ns_per_apart_pair"]) and r["ns_per_apart_pair"] > 0.0
