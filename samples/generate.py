@@ -833,15 +833,33 @@ def make_inner_cell_meter(
 
 SAMPLES = {
     "inner_cell_meter.dxf": (make_inner_cell_meter, {}),
-    # the same drum with slots sized for maize (10.7 x 7.1 mm kernels standing radially, and an
-    # outlet wide enough for a 10.7 mm kernel to drop clear of its slot before the outlet's far
-    # edge arrives: 32 mm at 0.47 m/s rim speed is 68 ms, a 10.7 mm fall takes 47 ms) and wheat
-    # (6.9 x 3.3 mm grains standing radially): each slot holds one seed fully, so a second one
-    # can never be more than half inside a full slot, and the scraper wedge wipes it inwards.
+    # the same drum with slots sized for maize (10.7 x 7.1 mm kernels, 0.85-1.15 x in size,
+    # standing radially): 8.5 mm wide passes the widest kernel (8.1 mm) but neither two side by
+    # side nor one tilted far enough to leave room for a second (9.5 mm let a tilted kernel share
+    # its slot with a second one, which the nose then locked), and 12 mm deep plus the 1 mm casing
+    # clearance holds the longest kernel (12.3 mm) wholly inside the slot, so a seated kernel never
+    # reaches the guard's nose. The fill window reaches down to 258 deg, where the seed mass
+    # presses on the rim and gravity slides kernels outwards into the slots (the scene's PMMA drum
+    # lets them slide); the nose stays at 185 deg, above the seed mass (the scene feeds 180
+    # kernels so that it stays well below the nose). The outlet is wide enough
+    # for a kernel to drop clear of its slot before the outlet's far edge arrives (32 mm at
+    # 0.47 m/s is 68 ms, a 10.7 mm fall takes 47 ms). (7.8 x 10 mm slots in a steel drum left
+    # kernels half in their slots, held by friction, and the nose locked one against the slot's
+    # trailing wall.)
+    # FILL keeps 3.2 mm from the guard so that the wider window still leaves 50 000 mm² of it.
+    "inner_cell_meter_maize.dxf": (make_inner_cell_meter, {"cell_width": 8.5, "cell_depth": 12.0,
+                                                           "outlet_width": 32.0,
+                                                           "window_end": 258.0,
+                                                           "fill_margin": 3.2}),
+    # wheat (6.9 x 3.3 mm grains standing radially): 6.2 mm deep plus the casing clearance holds a
+    # grain fully, so a second one can never be more than half inside a full slot and the
+    # scraper wedge wipes it inwards; 4.8 mm wide lets a grain in more easily than 4.2 mm, and two
+    # do not fit side by side; the window reaches down to 258 deg as for maize, and the nose stays
+    # above the seed mass (a window from 200 deg put the nose inside it, and grains pressed
+    # against the nose locked there).
     # (Wheat slots a grain fills lying down, 7.6 x 3.1 mm, squeezed grains against each other.)
-    "inner_cell_meter_maize.dxf": (make_inner_cell_meter, {"cell_width": 7.8, "cell_depth": 10.0,
-                                                           "outlet_width": 32.0}),
-    "inner_cell_meter_wheat.dxf": (make_inner_cell_meter, {"cell_width": 4.2, "cell_depth": 6.2}),
+    "inner_cell_meter_wheat.dxf": (make_inner_cell_meter, {"cell_width": 4.8, "cell_depth": 6.2,
+                                                           "window_end": 258.0}),
     "outer_cell_wheel_a.dxf": (make_outer_cell_wheel, {}),
     "outer_cell_wheel_b.dxf": (make_outer_cell_wheel, {"wheel_diameter": 140.0}),
 }

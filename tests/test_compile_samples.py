@@ -26,7 +26,7 @@ from modeler.seeds import outline
 SAMPLES = Path(__file__).resolve().parent.parent / "samples"
 SCENES = {
     "inner_cell_soybean.toml": ("inner_cell_meter", 500),
-    "inner_cell_maize.toml": ("inner_cell_meter", 250),
+    "inner_cell_maize.toml": ("inner_cell_meter", 180),
     "inner_cell_wheat.toml": ("inner_cell_meter", 500),
     "outer_cell_a_soybean.toml": ("outer_cell_wheel", 500),
     "outer_cell_b_soybean.toml": ("outer_cell_wheel", 500),
