@@ -664,6 +664,21 @@ def _gather_pairs(n, start, nj, ef, ecode, frc, trq):
             trq[j] += ef[e, 3]
 
 
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _part_frame(x, y, thi, p, mov, part_center, ppose, pcs):
+    """A seed's pose in part p's own frame: (cos, sin of the part angle, x_l, y_l, theta_l);
+    x_l = R(-phi)(x - c - offset) + c, theta_l = theta - phi (identity for a fixed part)."""
+    if not mov:
+        return 1.0, 0.0, x, y, thi
+    c = pcs[p, 0]
+    s = pcs[p, 1]
+    cx = part_center[p, 0]
+    cy = part_center[p, 1]
+    ux = x - cx - ppose[p, 1]
+    uy = y - cy - ppose[p, 2]
+    return c, s, c * ux + s * uy + cx, -s * ux + c * uy + cy, thi - ppose[p, 0]
+
+
 @njit(cache=EXT_CACHE, fastmath=FASTMATH)
 def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, alive, minsemi,
                wstart, ww, whist, wwarm, wcode, frc, trq, wall_kind, wall_params, wall_part,
@@ -719,20 +734,7 @@ def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
             cx = part_center[p, 0]
             cy = part_center[p, 1]
             mov = pmoving[p] != 0
-            if mov:
-                c = pcs[p, 0]
-                s = pcs[p, 1]
-                ux = x - cx - ppose[p, 1]
-                uy = y - cy - ppose[p, 2]
-                lx = c * ux + s * uy + cx
-                ly = -s * ux + c * uy + cy
-                lth = th[i] - ppose[p, 0]
-            else:
-                c = 1.0
-                s = 0.0
-                lx = x
-                ly = y
-                lth = th[i]
+            c, s, lx, ly, lth = _part_frame(x, y, th[i], p, mov, part_center, ppose, pcs)
             code = 1
             sp = 0.5
             inside = True
@@ -831,20 +833,7 @@ def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
             cx = part_center[p, 0]
             cy = part_center[p, 1]
             mov = pmoving[p] != 0
-            if mov:
-                c = pcs[p, 0]
-                s = pcs[p, 1]
-                ux = x - cx - ppose[p, 1]
-                uy = y - cy - ppose[p, 2]
-                lx = c * ux + s * uy + cx
-                ly = -s * ux + c * uy + cy
-                lth = th[i] - ppose[p, 0]
-            else:
-                c = 1.0
-                s = 0.0
-                lx = x
-                ly = y
-                lth = th[i]
+            c, s, lx, ly, lth = _part_frame(x, y, th[i], p, mov, part_center, ppose, pcs)
             k = e - e0
             code = int(gs[k, 0])
             delta = gs[k, 1]
