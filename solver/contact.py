@@ -661,32 +661,6 @@ def _crossings_from_seed(t0, f0, df0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
-def _warm_root(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol):
-    """Plain Newton on f(tau) from a previous root. Returns (tau, df, ok, px, py), (px, py) the world
-    point of the root (the last evaluated point moved along its tangent by the final step)."""
-    t0 = t
-    small = 1e-3 * math.sqrt(tol)
-    for _ in range(WARM_ITERS):
-        f, df, wx, wy, wdx, wdy = _cross_eval_t(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
-                                                xj, yj, cj, sj, Aj, Bj, n1j, n2j)
-        if abs(f) <= tol:
-            if df != 0.0:
-                stp = f / df  # free Newton polish
-                return t - stp, df, True, wx - wdx * stp, wy - wdy * stp
-            return t, df, True, wx, wy
-        if df == 0.0:
-            return t, df, False, 0.0, 0.0
-        step = f / df
-        t = t - step
-        if abs(t - t0) > 0.25:
-            return t, df, False, 0.0, 0.0
-        if abs(step) <= small:
-            # quadratic convergence: the error after this step is ~K·step² << tol, no need to evaluate
-            return t, df, True, wx - wdx * step, wy - wdy * step
-    return t, 0.0, False, 0.0, 0.0
-
-
-@njit(cache=CACHE, fastmath=FASTMATH)
 def _newton_cross(px, py, xi, yi, ci, si, iAi, iBi, n1i, n2i, xj, yj, cj, sj, iAj, iBj, n1j, n2j, tol, scale):
     """Plain 2x2 Newton on (F_i, F_j) = 0 in world coordinates from a previous crossing (warm start).
 

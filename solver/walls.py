@@ -59,7 +59,9 @@ apart test and a point inside the particle on the line; the crossings are the tw
 bracketed by the bounding circle). Arcs: map the conic to the unit circle (``q = K^-1 (p - c)``,
 ``K = [M | m]``): the particle's support function in mapped space, maximised (centre inside the conic:
 farthest point) or minimised (outside: nearest point) over the direction, is an exact apart test; a
-cheap bounding-circle reject and a probe at the conic point facing the particle come first, then a
+cheap bounding-circle reject (for circles also two certificates: one support value bounding
+max / min |p - c|, and the angle a short arc's span lies round from the particle) and a probe at the
+conic point facing the particle come first, then a
 scan of the particle's cone (WALL_SCAN_CONE directions) and Brent around the two best local optima
 (a flat seed along a tight curve has one optimum per end). The segment from the mapped centre to a
 far-side support point crosses the unit circle inside the particle: the seed. The crossings are
