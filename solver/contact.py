@@ -44,7 +44,9 @@ Methods (``METHODS``, ids in ``METHOD_IDS``):
   **Four crossings** (deep crossing overlaps of elongated seeds):
   A, B are the two crossings that bound the arc of i inside j containing the seed, which is i's point
   deepest into j in the sense of F_j whenever the descent was needed (the naive reference picks the
-  arc with the global minimum of F_j; the two agree when the support point towards c_j lies in it).
+  arc with the global minimum of F_j; the two agree when the support point towards c_j lies in it;
+  on X-shaped overlaps of 1:4-1:6 seeds, where the descent is always needed, they pick the same
+  arc in ~85 % of cases, ``tests/test_contact.py::test_four_crossings_against_the_reference``).
   With ``fallback`` (default) a failure (no convergence, the whole boundary inside the other particle)
   or a missed seed is handed to the MTD: apart if it finds a separating axis, else the chord geometry
   is retried from i's support point along the MTD normal, else the MTD answer is returned (code 2).

@@ -337,3 +337,38 @@ def test_chart_parameter_is_exact_smooth_and_invertible(shape):
         assert abs(math.hypot(dx, dy)) < 10.0 * max(A, B)  # bounded speed, unlike cos^(2/n)
         back = contact._chart_inv(x, y, A, B, n1, n2, k1, k2)
         assert (back - tau) % 4.0 == pytest.approx(0.0, abs=1e-9) or (back - tau) % 4.0 == pytest.approx(4.0, abs=1e-9)
+
+
+def test_four_crossings_against_the_reference():
+    """X-shaped overlaps (four crossings, so two arcs of i lie inside j): the solver takes the arc
+    holding the seed, which after the descent from i's support point towards c_j is a local
+    minimum of F_j along i's boundary; the naive reference takes the global minimum (module
+    docstrings). Where both pick the same crossings the geometry agrees to 1e-6; where they do not
+    (the descent stopped in the other arc), the solver's chord is still a chord of the overlap
+    (its midpoint inside both seeds) with a positive |CD|, and that happens in a minority of cases."""
+    rng = np.random.default_rng(5)
+    same = 0
+    other = 0
+    for _ in range(60):
+        a = rng.uniform(0.8, 1.2)
+        b = a / rng.uniform(4.0, 6.0)
+        n = rng.choice([2.0, 4.0])
+        si = np.array([a, b, 2.0, 2.0])
+        sj = np.array([rng.uniform(0.8, 1.2), b * rng.uniform(0.8, 1.2), n, n])
+        pi = np.array([0.0, 0.0, 0.0])
+        pj = np.array([rng.uniform(-0.1, 0.1), rng.uniform(-0.05, 0.05), rng.uniform(0.8, 2.3)])
+        ref = naive.chord_contact(pi, si, pj, sj)
+        if ref is None or ref["crossings"] != 4:
+            continue
+        r = contact_batch(pi, si, pj, sj, method="intersection", tol=1e-12)
+        assert r.ok[0] and r.code[0] == 1
+        if np.allclose(r.point[0], ref["point"], atol=1e-6):
+            same += 1
+            assert r.overlap[0] == pytest.approx(ref["overlap"], rel=1e-6)
+            np.testing.assert_allclose(r.normal[0], ref["normal"], atol=1e-6)
+        else:
+            other += 1
+            m = r.point[0][None, :]
+            assert naive.implicit(si, pi, m)[0] < 0.0 and naive.implicit(sj, pj, m)[0] < 0.0
+            assert 0.0 < r.overlap[0] < 2.0 * max(si[0], sj[0])
+    assert same >= 25 and other <= 0.25 * (same + other), (same, other)
