@@ -697,8 +697,8 @@ def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
     or -1; `solver.walls.wall_joints`): a particle's wall contacts are found first for all its
     entries, then a vertex contact at a shared end is dropped when the other wall has a face
     contact with the particle (its face carries the seed there) or a vertex contact at the same
-    joint and a lower index, and of two face contacts across a smooth joint the shallower is
-    dropped (both full curves span the same overlap); then the forces.
+    joint and a lower index, and of two face contacts whose full-curve chords both reach past the
+    same smooth joint the shallower is dropped (both span the same overlap); then the forces.
     Returns (contacts, fallbacks, failures, power of the parts on the particles W,
     bad_code (0, CODE_DEEP or CODE_TUNNEL), bad_i, bad_wall).
     """
@@ -714,8 +714,9 @@ def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
         if wstart[i + 1] - wstart[i] > maxe:
             maxe = wstart[i + 1] - wstart[i]
     # per entry of the current particle: code, delta, n (part frame), point (part frame), vertex end
-    # (-1 face / no contact, 0 first end, 1 last end)
-    gs = np.empty((max(maxe, 1), 7))
+    # (-1 face / no contact, 0 first end, 1 last end), and for a face contact the wall ends its
+    # full-curve chord reaches past (-1 none, 0 first, 1 last, 2 both)
+    gs = np.empty((max(maxe, 1), 8))
     for i in range(lo, hi):
         e0 = wstart[i]
         e1 = wstart[i + 1]
@@ -795,9 +796,32 @@ def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
             gs[k, 4] = plx
             gs[k, 5] = ply
             gs[k, 6] = vend
+            strad = -1.0
+            if code > 0 and vend < 0.0 and not (isdisc[i] != 0 and kind <= 1):
+                uA = wwarm[e, 0]
+                uB = wwarm[e, 1]
+                if kind == 0:
+                    ex_ = wall_params[w, 2] - wall_params[w, 0]
+                    ey_ = wall_params[w, 3] - wall_params[w, 1]
+                    L = math.sqrt(ex_ * ex_ + ey_ * ey_)
+                    in0 = uA < 0.0 < uB
+                    in1 = uA < L < uB
+                else:
+                    j0 = 3 if kind == 1 else 5
+                    width = uB - uA
+                    in0 = (wall_params[w, j0] - uA) % (2.0 * math.pi) < width
+                    in1 = (wall_params[w, j0 + 1] - uA) % (2.0 * math.pi) < width
+                if in0 and in1:
+                    strad = 2.0
+                elif in0:
+                    strad = 0.0
+                elif in1:
+                    strad = 1.0
+            gs[k, 7] = strad
         # the joint rule (wall_joint[w, end] = 2 * neighbour + smooth, or -1): drop a vertex contact
         # that a neighbour's face (or a lower-index neighbour's vertex at the same joint) covers, and
-        # of two face contacts across a smooth joint the shallower (ties: the higher index)
+        # of two face contacts whose chords both reach past the same smooth joint the shallower
+        # (ties: the higher index); face contacts elsewhere on the two walls are separate contacts
         for k in range(e1 - e0):
             if gs[k, 0] <= 0.0:
                 continue
@@ -815,17 +839,26 @@ def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
                     elif w2 < w and (wall_joint[w2, int(gs[k2, 6])] >> 1) == w:
                         gs[k, 0] = 0.0
                     break
-            else:
+            elif gs[k, 7] >= 0.0:
                 for end in range(2):
+                    if gs[k, 7] != 2.0 and gs[k, 7] != end:
+                        continue
                     v = wall_joint[w, end]
                     if v < 0 or (v & 1) == 0:
                         continue
                     w2 = v >> 1
                     for k2 in range(e1 - e0):
-                        if ww[e0 + k2] == w2 and gs[k2, 0] > 0.0 and gs[k2, 6] < 0.0:
-                            if gs[k2, 1] > gs[k, 1] or (gs[k2, 1] == gs[k, 1] and w2 < w):
-                                gs[k, 0] = 0.0
-                            break
+                        if ww[e0 + k2] != w2 or gs[k2, 0] <= 0.0 or gs[k2, 6] >= 0.0 or gs[k2, 7] < 0.0:
+                            continue
+                        # k2's chord must reach past its end at this same joint
+                        reach = False
+                        for e2 in range(2):
+                            if ((gs[k2, 7] == 2.0 or gs[k2, 7] == e2) and wall_joint[w2, e2] >= 0
+                                    and (wall_joint[w2, e2] >> 1) == w):
+                                reach = True
+                        if reach and (gs[k2, 1] > gs[k, 1] or (gs[k2, 1] == gs[k, 1] and w2 < w)):
+                            gs[k, 0] = 0.0
+                        break
         for e in range(e0, e1):
             w = ww[e]
             p = wall_part[w]

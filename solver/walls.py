@@ -465,20 +465,30 @@ def _wrong_side(qx, qy, inside):
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
-def _conic_seed(A, B, n1, n2, cx, cy, k00, k01, k10, k11, rho, rbm, inside, psi0, max_iter):
+def _conic_seed(A, B, n1, n2, cx, cy, k00, k01, k10, k11, rho, rbm, inside, psi0, max_iter, a0, span):
     """Find a mapped support point on the far side of the unit circle (inside: |q| > 1; outside: < 1).
 
     The optimal direction (farthest point inside, nearest point outside) lies in the cone under which
     the particle's mapped bounding circle (radius ``rbm``, centre at distance ``rho``) is seen from the
     conic centre, around ``psi0``; scan that cone (the whole circle when the centre is covered), then
     Brent on sgn·h'(psi) around the two best local optima of the scan (a flat or long seed lying
-    along a tight curve has one optimum per end). Stops at the first far-side point.
+    along a tight curve has one optimum per end). Stops at the first far-side point whose angle lies
+    on the wall's span (``a0`` CCW by ``span``; the conic parameter of a mapped point is its angle);
+    a far-side point off the span is kept and returned only if the scan finds none on it (a long seed
+    near the centre of a small arc pokes out on both sides, and the side off the span has no wall).
     Returns ``(found, qx, qy)``; not found means apart.
     """
     sgn = -1.0 if inside else 1.0  # minimise sgn * h'
     f, qx, qy = _conic_f(psi0, A, B, n1, n2, cx, cy, k00, k01, k10, k11)
+    have_off = False
+    off_x = 0.0
+    off_y = 0.0
     if _wrong_side(qx, qy, inside):
-        return True, qx, qy  # the natural direction (toward / away from the conic centre) already works
+        if span >= _TWO_PI * (1.0 - 1e-12) or _mod2pi(math.atan2(qy, qx) - a0) <= span:
+            return True, qx, qy  # the natural direction (toward / away from the conic centre) already works
+        have_off = True
+        off_x = qx
+        off_y = qy
     periodic = rbm >= rho
     if periodic:
         nscan = WALL_SCAN
@@ -503,7 +513,12 @@ def _conic_seed(A, B, n1, n2, cx, cy, k00, k01, k10, k11, rho, rbm, inside, psi0
         if k < nscan:
             f, qx, qy = _conic_f(psi, A, B, n1, n2, cx, cy, k00, k01, k10, k11)
             if _wrong_side(qx, qy, inside):
-                return True, qx, qy
+                if span >= _TWO_PI * (1.0 - 1e-12) or _mod2pi(math.atan2(qy, qx) - a0) <= span:
+                    return True, qx, qy
+                if not have_off:
+                    have_off = True
+                    off_x = qx
+                    off_y = qy
             f *= sgn
         elif not periodic:
             f = 1e300
@@ -540,6 +555,8 @@ def _conic_seed(A, B, n1, n2, cx, cy, k00, k01, k10, k11, rho, rbm, inside, psi0
                                     cen - step, cen + step, cen, fc, max_iter)
         if found:
             return True, qx, qy
+    if have_off:
+        return True, off_x, off_y
     return False, 0.0, 0.0
 
 
@@ -748,10 +765,13 @@ def _conic_local(A, B, n1, n2, cx, cy, Mx, My, mx, my, a0, a1, disc, circle, tol
         if not found:
             us = math.atan2(qcy, qcx)
             found = _curve_g(_MODE_CONIC, us, cx, cy, Mx, My, mx, my, A, B, n1, n2)[0] < 0.0
+            # a probe off the span is no seed when the particle may also cross the span elsewhere
+            if found and (a1 - a0) < _TWO_PI * (1.0 - 1e-12) and _mod2pi(us - a0) > a1 - a0 and rb / b_min >= rho:
+                found = False
         if not found:
             psi0 = math.atan2(qcy, qcx) if inside else math.atan2(-qcy, -qcx)
             ok, px_, py_ = _conic_seed(A, B, n1, n2, cx, cy, k00, k01, k10, k11, rho, rb / b_min, inside, psi0,
-                                       max_iter)
+                                       max_iter, a0, a1 - a0)
             if not ok:
                 warm[2] = 0.0
                 return 0, 0.0, 0.0, 0.0, 0.0, 0.0

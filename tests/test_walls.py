@@ -710,3 +710,20 @@ def test_bad_input_messages():
         wall_contact_batch([0, 0, 0], (1, 1, 0.5, 2), 0, np.zeros(8))
     with pytest.raises(ValueError, match="pose"):
         wall_contact_batch([0, 0], (1, 1, 2, 2), 0, np.zeros(8))
+
+
+def test_long_seed_near_a_small_arcs_centre_finds_the_region_on_the_span():
+    """A long seed near the centre of a small arc (a grain in a round pocket) pokes out of the full
+    circle on two sides; only one lies on the arc's span. The contact must come from that side,
+    continuously as the seed moves (it used to vanish, overlap 0.4 mm -> 0, when the search met
+    the side off the span first)."""
+    params = np.zeros(8)
+    params[:5] = (0.0, 0.002, 0.002, math.pi, 2.0 * math.pi)  # the round bottom of a U pocket
+    for n, x in ((2.0, -0.000107), (3.0, -0.000031)):
+        shape = np.array([0.00245, 0.0006, n, n])
+        ys = np.linspace(0.00190, 0.00200, 21)
+        pose = np.column_stack([np.full(ys.size, x), ys, np.full(ys.size, -0.7)])
+        ov, nrm, pt, ok = wall_contact_batch(pose, shape, np.full(ys.size, WALL_ARC), np.tile(params, (ys.size, 1)))
+        assert ok.all() and (ov > 3e-4).all(), ov
+        assert np.all(np.abs(np.diff(ov)) < 0.02 * ov[1:]), ov
+        assert (pt[:, 0] > 0.0).all()  # the lower-right side, on the span
