@@ -355,7 +355,7 @@ def _casing_half(block, *, rc: float, top_angle: float, x_outlet: float, chute_l
 
 
 def _outer_cell_profile(fn: str, radius: float, width: float, depth: float, fillet: float,
-                        shape: str):
+                        shape: str, corner: float | None = None):
     """Vertices (point, bulge) of one pocket cut into an outer rim of radius `radius`.
 
     Local frame: pocket axis on +x, from the rim point at angle -ψ to the one at +ψ (ψ returned).
@@ -374,7 +374,9 @@ def _outer_cell_profile(fn: str, radius: float, width: float, depth: float, fill
         verts += [(f_dn.wall, 0.0), (b0, _bulge(b0, b1, _v(xb, 0.0), _v(x_bottom, 0.0))),
                   (b1, 0.0)]
     elif shape == "oblong":
-        rc = 0.5 * min(depth, hw)
+        rc = 0.5 * min(depth, hw) if corner is None else corner
+        _require(0.0 < rc < hw, fn, "cell_corner", corner,
+                 f"a positive number [mm] below cell_width / 2 = {hw:.3g} mm")
         xc = x_bottom + rc
         _require(f_up.wall[0] > xc + LEN_TOL, fn, "cell_depth", depth,
                  "deeper than the rim fillet for an oblong cell")
@@ -401,6 +403,7 @@ def make_outer_cell_wheel(
     cell_depth: float = 7.5,
     cell_width: float = 9.0,
     cell_fillet: float = 1.0,
+    cell_corner: float | None = None,
     housing_clearance: float = 1.0,
     hopper_width: float = 260.0,
     hopper_height: float = 330.0,
@@ -429,10 +432,12 @@ def make_outer_cell_wheel(
         wheel_diameter: outer (rim) diameter of the wheel [mm]; WHEEL lies within this circle.
         n_cells: number of pockets (cells per revolution), equally spaced; cell 0 at `phase`.
         cell_shape: "round" (U pocket: parallel walls and a semicircular bottom of diameter
-            cell_width) or "oblong" (flat bottom, corner radius min(cell_depth, cell_width/2)/2).
+            cell_width) or "oblong" (flat bottom, corner radius `cell_corner`).
         cell_depth: pocket depth [mm], rim to the deepest point, measured on the pocket axis.
         cell_width: pocket width [mm] between its parallel walls.
         cell_fillet: radius of the rounded rim edges of each pocket [mm].
+        cell_corner: radius of an oblong pocket's bottom corners [mm], below cell_width / 2;
+            None (the default) gives min(cell_depth, cell_width / 2) / 2. Ignored for "round".
         housing_clearance: radial gap between the rim and the casing's inner face [mm].
         hopper_width: inner width of the hopper's vertical part [mm].
         hopper_height: height of the hopper top above the throat top [mm].
@@ -480,7 +485,8 @@ def make_outer_cell_wheel(
     _require(hopper_width > throat_width + 2 * 30.0, fn, "hopper_width", hopper_width,
              f"> throat_width + 60 = {throat_width + 60:.3g} mm")
 
-    verts, psi = _outer_cell_profile(fn, r, cell_width, cell_depth, cell_fillet, cell_shape)
+    verts, psi = _outer_cell_profile(fn, r, cell_width, cell_depth, cell_fillet, cell_shape,
+                                     cell_corner)
     pitch = 360.0 / n
     land = math.radians(pitch - 2 * psi) * r
     _require(land > MIN_LAND_MM, fn, "cell_width", cell_width,
@@ -862,6 +868,25 @@ SAMPLES = {
                                                            "window_end": 258.0}),
     "outer_cell_wheel_a.dxf": (make_outer_cell_wheel, {}),
     "outer_cell_wheel_b.dxf": (make_outer_cell_wheel, {"wheel_diameter": 140.0}),
+    # the Ø 100 mm outer-fill wheel with pockets for maize (10.7 x 7.1 mm kernels, 0.85-1.15 x in
+    # size), a kernel standing radially, one per pocket, wholly inside it: 8.6 mm wide passes the
+    # widest kernel (8.1 mm) upright but not two side by side (2 x 6.0 mm) nor one lying; 12.5 mm
+    # deep holds the longest kernel (12.3 mm), so a seated kernel never reaches the brush or the
+    # casing, and a second one on top of the shortest seated kernel (9.1 mm) is at most 3.4 mm
+    # in, less than half, so the brush wipes it off. The pocket is oblong (flat bottom) with
+    # 1 mm corners: the kernel's blocky end (n = 3) sits flat on the bottom, and its corners
+    # (radius of curvature 1.85-2.5 mm) are rounder than the pocket's, so each corner touches the
+    # bottom and the wall, never the corner arc along its length. (The default corner radius,
+    # 2.15 mm, matched the kernel's own corner and the engine stopped on a deep overlap there at
+    # t = 0.96 s.) The 30 mm outlet gives a kernel 190 ms at 0.157 m/s rim speed to drop clear
+    # of its pocket (a 12 mm fall takes 50 ms) before the outlet's far edge arrives.
+    "outer_cell_wheel_maize.dxf": (make_outer_cell_wheel, {"cell_shape": "oblong",
+                                                           "cell_width": 8.6,
+                                                           "cell_depth": 12.5,
+                                                           "cell_corner": 1.0,
+                                                           "outlet_width": 30.0}),
+    # (no outer-fill wheat wheel: every pocket for a standing grain, 4.2-4.8 x 8.2 mm, locked a
+    # grain at the brush in all runs but one; see samples/README.md and BENCHMARKS.md)
 }
 
 

@@ -30,6 +30,7 @@ SCENES = {
     "inner_cell_wheat.toml": ("inner_cell_meter", 500),
     "outer_cell_a_soybean.toml": ("outer_cell_wheel", 500),
     "outer_cell_b_soybean.toml": ("outer_cell_wheel", 500),
+    "outer_cell_maize.toml": ("outer_cell_wheel", 250),
 }
 
 

@@ -395,6 +395,7 @@ def test_inner_parameters_move_the_geometry(tmp_path):
     ({"cell_depth": 3.0}, "cell_depth"),              # too shallow for a round 9 mm cell
     ({"throat_width": 200.0}, "throat_width"),
     ({"hopper_slope": 10.0}, "hopper_slope"),
+    ({"cell_shape": "oblong", "cell_corner": 4.5}, "cell_corner"),   # >= cell_width / 2
 ])
 def test_outer_bad_parameters_are_named(kwargs, words, tmp_path):
     with pytest.raises(ValueError, match=f"make_outer_cell_wheel: {words}"):
