@@ -89,8 +89,10 @@ Joints (polyline vertices, chains of arcs): the engine drops a vertex contact at
 another wall of the same part shares when that wall has a face contact with the same seed (its face
 already carries the seed there: the vertex would count the overlap twice), of two vertex contacts
 at one joint keeps the one of the lower wall index, and at a smooth joint (``SMOOTH_JOINT_DEG``)
-of two face contacts keeps the deeper one (ties: the lower index), because each face's full curve
-then spans the same overlap (``solver.forces._wall_rows``).
+of two face contacts whose full-curve chords both reach past the joint keeps the deeper one (ties:
+the lower index), because both then span the same overlap; face contacts elsewhere on the two walls
+(a grain touching a pocket's side and its round bottom) are separate and both count
+(``solver.forces._wall_rows``).
 """
 
 from __future__ import annotations
