@@ -15,7 +15,7 @@ Timings are one thread, the best of ``repeat`` passes over all pairs through the
 after a small relative motion (min(1e-4, 5 % of the penetration) of the size, and as many radians),
 restored before each pass.
 
-Row keys: ``method, tol, ns_per_contact, ns_per_contact_warm, overlap_rel_err_median,
+Row keys: ``method, mix, tol, ns_per_contact, ns_per_contact_warm, overlap_rel_err_median,
 overlap_rel_err_max, normal_err_deg_max, warm_overlap_rel_err_max, failures, missed, fallbacks, n_pairs,
 ref_check_rel_err_max, ns_per_apart, false_contacts``.
 
@@ -36,10 +36,25 @@ import time
 
 import numpy as np
 
-__all__ = ["run", "engine_warm", "plot", "format_table", "make_pairs", "REF_TOL"]
+__all__ = ["run", "engine_warm", "plot", "format_table", "make_pairs", "REF_TOL", "MIXES"]
 
 #: tolerance of the reference solves
 REF_TOL = 1e-14
+
+
+#: pair mixes: "full" (the test families: real exponents 1.3-25, n1 != n2, aspect to 1:5) and
+#: "seeds" (what the seed presets use: discs, ellipses and n = 3, 4 superellipses, aspect to 1:3)
+MIXES = ("full", "seeds")
+
+
+def _shapes_seeds(rng, n, family):
+    a = rng.uniform(1.5e-3, 3e-3, n)
+    b = a / rng.uniform(1.0, 3.0, n)
+    out = np.column_stack([a, b, np.full(n, 2.0), np.full(n, 2.0)])
+    out[family == 0, 1] = out[family == 0, 0]
+    out[family == 2, 2:] = 3.0
+    out[family == 3, 2:] = 4.0
+    return out
 
 
 def _shapes(rng, n, family):
@@ -57,8 +72,8 @@ def _shapes(rng, n, family):
     return out
 
 
-def make_pairs(n_pairs=20000, seed=0):
-    """Random overlapping pairs.
+def make_pairs(n_pairs=20000, seed=0, mix="full"):
+    """Random overlapping pairs of the mix ``mix`` (``MIXES``).
 
     Returns:
         ``(pose_i (N, 3), shape_i (N, 4), pose_j (N, 3), shape_j (N, 4), depth_frac (N,))`` in
@@ -67,9 +82,12 @@ def make_pairs(n_pairs=20000, seed=0):
     from solver.contact import contact_batch
 
     rng = np.random.default_rng(seed)
+    if mix not in MIXES:
+        raise ValueError(f"bench contact mix {mix!r}: expected one of {', '.join(MIXES)}")
+    shapes = _shapes if mix == "full" else _shapes_seeds
     fam = np.arange(n_pairs) % 16
-    si = _shapes(rng, n_pairs, fam % 4)
-    sj = _shapes(rng, n_pairs, fam // 4)
+    si = shapes(rng, n_pairs, fam % 4)
+    sj = shapes(rng, n_pairs, fam // 4)
     pi = np.column_stack([rng.uniform(-0.01, 0.01, (n_pairs, 2)), rng.uniform(-np.pi, np.pi, n_pairs)])
     ang = rng.uniform(-np.pi, np.pi, n_pairs)
     u = np.column_stack([np.cos(ang), np.sin(ang)])
@@ -136,15 +154,17 @@ def _ref_check(pi, si, pj, sj, ref, n_check):
     return worst
 
 
-def run(methods=None, tols=(1e-6, 1e-8, 1e-10), n_pairs=20000, seed=0, repeat=3, n_check=50, max_iter=50):
-    """Benchmark rows, one per method and tolerance (see the module docstring for the keys)."""
+def run(methods=None, tols=(1e-6, 1e-8, 1e-10), n_pairs=20000, seed=0, repeat=3, n_check=50, max_iter=50,
+        mix="full"):
+    """Benchmark rows, one per method and tolerance (see the module docstring for the keys), on the
+    pairs of ``mix``."""
     from solver.contact import METHOD_IDS, METHODS, WARM_SIZE, contact_batch
 
     methods = list(METHODS if methods is None else methods)
     for m in methods:
         if m not in METHOD_IDS:
             raise ValueError(f"methods: unknown method {m!r}; expected one of {', '.join(METHODS)}")
-    pi, si, pj, sj, frac = make_pairs(n_pairs, seed)
+    pi, si, pj, sj, frac = make_pairs(n_pairs, seed, mix)
     rng = np.random.default_rng(seed + 1)
     size = np.minimum(si[:, 1], sj[:, 1])
     # a DEM step moves a contact by a small fraction of its overlap
@@ -173,7 +193,7 @@ def run(methods=None, tols=(1e-6, 1e-8, 1e-10), n_pairs=20000, seed=0, repeat=3,
             zeros = np.zeros((n_pairs, WARM_SIZE))
             ns, code, ov, nrm, warm = _time_kernel(pi, si, pj, sj, mid, float(tol), max_iter, zeros, repeat)
             med, mx, ang = _errors(code, ov, nrm, ref)
-            row = dict(method=m, tol=float(tol), ns_per_contact=ns, ns_per_contact_warm=math.nan,
+            row = dict(method=m, mix=mix, tol=float(tol), ns_per_contact=ns, ns_per_contact_warm=math.nan,
                        overlap_rel_err_median=med, overlap_rel_err_max=mx, normal_err_deg_max=ang,
                        warm_overlap_rel_err_max=math.nan,
                        failures=int((code == -1).sum()),

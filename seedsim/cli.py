@@ -306,15 +306,21 @@ def bench_contact(
     plot: Optional[Path] = typer.Option(None, "--plot", help="Write the time-against-error plot."),
     engine: bool = typer.Option(False, "--engine",
                                 help="Instead: the warm start as the engine uses it, on the settled pile."),
+    mix: str = typer.Option("full", "--mix",
+                            help="Pairs: 'full' (n 1.3-25, n1 != n2, aspect 1:5) or 'seeds' (the presets' shapes)."),
 ) -> None:
     """Every narrow-phase method x tolerance: ns per contact, error, failures."""
+    from seedsim.bench_contact import MIXES
+
+    if mix not in MIXES:
+        raise _fail(f"--mix: expected one of {', '.join(MIXES)}, got {mix!r}")
 
     def body():
         from seedsim import bench_contact
 
         if engine:
             return [bench_contact.engine_warm()]
-        rows = bench_contact.run(n_pairs=n_pairs)
+        rows = bench_contact.run(n_pairs=n_pairs, mix=mix)
         if plot is not None:
             bench_contact.plot(rows, plot)
         return rows

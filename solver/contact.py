@@ -25,19 +25,24 @@ Methods (``METHODS``, ids in ``METHOD_IDS``):
   along the centre line (``h_i(u) + h_j(-u) < |c_j - c_i|``: apart, two support evaluations); if it is
   not inside j, i's support point along j's inward gradient there (one step of the common-normal fixed
   point, ``NORMAL_SEED_ITERS``) replaces it when F_j is lower; if that is still not inside j,
-  ``f(tau) = F_j(x_i(tau))`` is minimised along i's boundary from there (secant steps on
-  f', then Illinois) until a point inside j appears (``_descend``). From the seed each crossing is
-  found by walking out (``_exit_root``): a first step from the quadratic model of f (f'' by one forward
-  difference), then Newton kept inside the [inside, outside] bracket, to ``|f| <= tol`` plus one free
-  Newton polish (or a Newton step below ``1e-2·sqrt(tol)``, whose remaining error is ~step²); the world
-  points A, B are the last evaluated points moved along their tangents by that final step (no further
-  chart evaluation; the error, ~|x''|·step², is of the order of the root's own). C and D:
-  safeguarded Newton along the bisector from the sagitta of i's arc. Warm start (``_warm_chord``,
+  ``f(tau) = F_j(x_i(tau))`` is minimised along i's boundary from there (Newton steps on a
+  transform of f that grows like the squared distance, else secant steps on f', until the minimiser
+  is bracketed, then Illinois) until a point inside j appears (``_descend``). Every chart
+  evaluation gives f, f' and the
+  analytic f'' (``_cross_eval2``: the chart's second derivative and j's diagonal Hessian come from
+  the same ``pow`` as f). From the seed each crossing is found by walking out (``_exit_root``): a
+  first step from the quadratic model of f, then Halley's method (Newton where Halley's denominator
+  is small) kept inside the [inside, outside] bracket, to ``|f| <= tol`` plus one free polish, or a
+  step below ``_ray_small`` (remaining error ~step³, ~step² after a Newton step); the world points
+  A, B are the last evaluated points moved along their second-order Taylor polynomial by that final
+  step (no further chart evaluation). C and D: Halley's method along the bisector (``_ray_root``,
+  safeguarded by a bracket; F' and F'' along the ray from the same ``pow`` as F), C from the sagitta
+  of i's arc, D from the chord midpoint. Warm start (``_warm_chord``,
   tried first by the dispatcher when the pair was in contact at the last call): the last A and B,
   kept in i's local frame so that they ride along with i, are polished by a plain 2x2 Newton on
   (F_i, F_j) = 0 in world coordinates (no chart, so no ``pow`` for integer n), accepted only if both
   converge within ``WARM_ITERS`` with their crossing directions (grad F_i × grad F_j < 0 at A, > 0 at
-  B); C and D by Newton along the new bisector from the last step's distances. Anything else goes
+  B); C and D by Halley along the new bisector from the last step's distances. Anything else goes
   cold, uncounted (it is not a fallback: the cold path is the method). A pair found apart keeps its
   separating axis and tests it first at the next call (two support values); it is a certificate, so
   a stale axis can only fail, never give a wrong "apart".
@@ -108,6 +113,7 @@ from solver._jit import CACHE, FASTMATH
 from solver.shapes import (
     _aabb_half,
     _aabb_half_cs,
+    _dir_derivs_inv,
     _grad_local,
     _grad_local_inv,
     _pow_pos,
@@ -231,6 +237,53 @@ def _chart(tau, A, B, n1, n2, k1, k2):
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
+def _chart_q0_2(r, A, B, n1, n2, k1, k2):
+    """``_chart_q0`` plus the second derivative (d2x/dr2, d2y/dr2), from the same ``pow``: with
+    g = (1 - eta^n2)^(1/n1), g'' = (g'/eta) ((n2 - 1) + (1 - 1/n1) n2 w / (1 - w)), w = eta^n2."""
+    if r <= 0.5:
+        eta = 2.0 * r * k2
+        w = _powabs(eta, n2)
+        om = 1.0 - w
+        g = math.sqrt(om) if n1 == 2.0 else _pow_pos(om, 1.0 / n1)
+        dxde = 0.0
+        ddxde = 0.0
+        if eta > 0.0:
+            dxde = -A * g / om * (n2 / n1) * (w / eta)
+            ddxde = dxde / eta * ((n2 - 1.0) + (1.0 - 1.0 / n1) * n2 * w / om)
+        c = 2.0 * k2
+        return A * g, B * eta, dxde * c, B * c, ddxde * c * c, 0.0
+    xi = 2.0 * (1.0 - r) * k1
+    w = _powabs(xi, n1)
+    om = 1.0 - w
+    g = math.sqrt(om) if n2 == 2.0 else _pow_pos(om, 1.0 / n2)
+    dydx = 0.0
+    ddydx = 0.0
+    if xi > 0.0:
+        dydx = -B * g / om * (n1 / n2) * (w / xi)
+        ddydx = dydx / xi * ((n1 - 1.0) + (1.0 - 1.0 / n2) * n1 * w / om)
+    c = 2.0 * k1
+    return A * xi, B * g, -c * A, -c * dydx, 0.0, ddydx * c * c
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _chart2(tau, A, B, n1, n2, k1, k2):
+    """``_chart`` plus the second derivative: (x, y, dx, dy, ddx, ddy) at chart parameter tau."""
+    fl = math.floor(tau)
+    r = tau - fl
+    q = int(fl) % 4
+    if q == 0:
+        return _chart_q0_2(r, A, B, n1, n2, k1, k2)
+    if q == 1:
+        x, y, dx, dy, ddx, ddy = _chart_q0_2(1.0 - r, A, B, n1, n2, k1, k2)
+        return -x, y, dx, -dy, -ddx, ddy
+    if q == 2:
+        x, y, dx, dy, ddx, ddy = _chart_q0_2(r, A, B, n1, n2, k1, k2)
+        return -x, -y, -dx, -dy, -ddx, -ddy
+    x, y, dx, dy, ddx, ddy = _chart_q0_2(1.0 - r, A, B, n1, n2, k1, k2)
+    return x, -y, -dx, dy, ddx, -ddy
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
 def _chart_inv(lx, ly, A, B, n1, n2, k1, k2):
     """Chart parameter tau in [0, 4) of a local point on (or near) the boundary."""
     ax = abs(lx) / A
@@ -286,6 +339,66 @@ def _cross_eval_t(tau, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, s
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
+def _cross_eval2(tau, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j):
+    """f = F_j(x_i(tau)), f' and f'' = x'^T H_j x' + grad F_j . x'' (H_j diagonal in j's frame; no
+    ``pow`` beyond ``_cross_eval``'s), the world point, tangent and second derivative, and the local
+    degree m of F_j + 1 = |u|^n1 + |v|^n2 (its Euler ratio x . grad F_j / (F_j + 1), exactly n when
+    n1 = n2 = n): (f, df, d2f, wx, wy, wdx, wdy, wddx, wddy, m)."""
+    lx, ly, dlx, dly, ddlx, ddly = _chart2(tau, Ai, Bi, n1i, n2i, k1i, k2i)
+    wx = xi + ci * lx - si * ly
+    wy = yi + si * lx + ci * ly
+    wdx = ci * dlx - si * dly
+    wdy = si * dlx + ci * dly
+    wddx = ci * ddlx - si * ddly
+    wddy = si * ddlx + ci * ddly
+    # in j's frame: the point, the tangent and the second derivative
+    px, py = _to_local(wx, wy, xj, yj, cj, sj)
+    tx = cj * wdx + sj * wdy
+    ty = -sj * wdx + cj * wdy
+    ax = cj * wddx + sj * wddy
+    ay = -sj * wddx + cj * wddy
+    iA = 1.0 / Aj
+    iB = 1.0 / Bj
+    u = px * iA
+    v = py * iB
+    if n1j == 2.0:
+        fu = u * u
+        gu = 2.0 * u * iA
+        hu = 2.0 * iA * iA
+    else:
+        au = abs(u)
+        if au == 0.0:
+            fu = 0.0
+            gu = 0.0
+            hu = 0.0 if n1j > 2.0 else math.inf
+        else:
+            p = _pow_pos(au, n1j - 1.0)
+            fu = p * au
+            gu = n1j * p * iA if u > 0.0 else -n1j * p * iA
+            hu = n1j * (n1j - 1.0) * (p / au) * iA * iA
+    if n2j == 2.0:
+        fv = v * v
+        gv = 2.0 * v * iB
+        hv = 2.0 * iB * iB
+    else:
+        av = abs(v)
+        if av == 0.0:
+            fv = 0.0
+            gv = 0.0
+            hv = 0.0 if n2j > 2.0 else math.inf
+        else:
+            p = _pow_pos(av, n2j - 1.0)
+            fv = p * av
+            gv = n2j * p * iB if v > 0.0 else -n2j * p * iB
+            hv = n2j * (n2j - 1.0) * (p / av) * iB * iB
+    df = gu * tx + gv * ty
+    d2f = hu * tx * tx + hv * ty * ty + gu * ax + gv * ay
+    tot = fu + fv
+    deg = (n1j * fu + n2j * fv) / tot if tot > 0.0 else 0.5 * (n1j + n2j)
+    return tot - 1.0, df, d2f, wx, wy, wdx, wdy, wddx, wddy, deg
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
 def _chart_world(tau, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i):
     """World point of i's boundary at chart parameter tau."""
     lx, ly, _, _ = _chart(tau, Ai, Bi, n1i, n2i, k1i, k2i)
@@ -294,41 +407,65 @@ def _chart_world(tau, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i):
 
 # ------------------------------------------------------------------------------------- 1-D solvers
 @njit(cache=CACHE, fastmath=FASTMATH)
+def _halley_step(F, df, d2):
+    """Step to subtract along a ray: Halley's F/F' / (1 - F F'' / (2 F'^2)) while its denominator
+    is > 1/2 (near the root), else Newton's F/F'. Returns (step, cubic): cubic when Halley's."""
+    st = F / df
+    den = 1.0 - 0.5 * st * d2 / df
+    if den > 0.5:  # False for NaN (an infinite F'' at an n < 2 axis point): Newton
+        return st / den, True
+    return st, False
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _ray_small(tol, scale):
+    """Steps below which a ray solve stops, (Newton, Halley) [m]: the remaining error is ~step² or
+    ~step³ in units of the size, far below tol (1e-2 sqrt(tol) and 3e-4 tol^(1/4) of the size)."""
+    return 1e-2 * math.sqrt(tol) * scale, 3e-4 * math.sqrt(math.sqrt(tol)) * scale
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
 def _ray_root(mx, my, ux, uy, xc, yc, c, s, A, B, n1, n2, s0, tol, max_iter):
     """Distance s >= 0 with m + s·u on the boundary of a posed convex shape, m inside.
 
-    Newton on the convex f(s) = F(m + s u), safeguarded by the bracket [0, 2(A + B)] (the far end is
-    outside because |m - c| <= A + B). Returns (s, ok); m already outside (tangency round-off) gives 0.
+    Halley's method on the convex f(s) = F(m + s u) (F' and F'' along u from the same ``pow`` as F,
+    ``_dir_derivs_inv``), safeguarded by the bracket [0, 2(A + B)] (the far end is outside because
+    |m - c| <= A + B), from s0 (s0 <= 0: from m itself). Stops at |f| <= tol or a step below
+    ``_ray_small`` (the step is applied as a free polish). Returns (s, ok); m outside (tangency
+    round-off) gives 0.
     """
     lmx, lmy = _to_local(mx, my, xc, yc, c, s)
     lux = c * ux + s * uy
     luy = -s * ux + c * uy
-    f0 = _powabs(lmx / A, n1) + _powabs(lmy / B, n2) - 1.0
-    if f0 >= 0.0:
-        return 0.0, True
+    iA = 1.0 / A
+    iB = 1.0 / B
+    small_n, small_h = _ray_small(tol, A + B)
     lo = 0.0
     hi = 2.0 * (A + B)
     x = min(max(s0, 0.0), hi)
-    if x == 0.0:
-        x = 1e-3 * min(A, B)
+    at_m = False  # F(m) < 0 checked
     for _ in range(max_iter):
-        F, gx, gy = _grad_local(lmx + x * lux, lmy + x * luy, A, B, n1, n2)
-        df = gx * lux + gy * luy
-        if df > 0.0 and abs(F) <= 1e-2 * math.sqrt(tol) * df * (A + B):
-            return x - F / df, True  # the Newton step is tiny: quadratic convergence, no re-evaluation
-        if abs(F) <= tol:
-            if df > 0.0:  # free Newton polish
-                xp = x - F / df
-                if xp > 0.0:
-                    return xp, True
-            return x, True
+        F, df, d2 = _dir_derivs_inv(lmx + x * lux, lmy + x * luy, lux, luy, iA, iB, n1, n2)
+        if x == 0.0:
+            if F >= 0.0:
+                return 0.0, True
+            at_m = True
         if F < 0.0:
             lo = x
         else:
             hi = x
-        xn = x - F / df if df > 0.0 else -1.0
+        xn = -1.0
+        if df > 0.0:
+            st, cubic = _halley_step(F, df, d2)
+            if abs(F) <= tol or abs(st) <= (small_h if cubic else small_n):
+                xp = x - st
+                return (xp if xp > 0.0 else 0.0), True  # a root within the step of m: m itself
+            xn = x - st
         if not (lo < xn < hi):
-            xn = 0.5 * (lo + hi)
+            if xn <= lo and lo == 0.0 and not at_m:
+                xn = 0.0  # the root seems behind the start: test m itself first
+            else:
+                xn = 0.5 * (lo + hi)
         if abs(xn - x) <= 1e-15 * (1.0 + abs(x)):
             return xn, True
         x = xn
@@ -398,7 +535,8 @@ def _chord_finish_s(ax, ay, bx, by, gx, gy, orient_by_point, xi, yi, ci, si, Ai,
         if s0 <= 0.0:
             s0 = 0.1 * L
     sc, okc = _ray_root(mx, my, nx, ny, xi, yi, ci, si, Ai, Bi, n1i, n2i, s0, tol, max_iter)
-    sd, okd = _ray_root(mx, my, -nx, -ny, xj, yj, cj, sj, Aj, Bj, n1j, n2j, s0, tol, max_iter)
+    # D from m itself: i's sagitta says nothing of j's side, and at m the bracket starts known
+    sd, okd = _ray_root(mx, my, -nx, -ny, xj, yj, cj, sj, Aj, Bj, n1j, n2j, 0.0, tol, max_iter)
     if not (okc and okd):
         return -1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     if sc + sd <= 0.0:
@@ -425,8 +563,8 @@ def _intersection_seed(alpha, check_axis, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i,
     it (``_descend``) until a point inside j appears; the minimiser is i's boundary point deepest into j
     in the sense of F_j. With ``check_axis`` the first
     direction is also tried as a separating axis (h_i(u) + h_j(-u) < d·u: apart, cheaply).
-    Returns (tau, f, df, status, ux, uy): status 1 found, 0 separated by the world axis (ux, uy),
-    3 not found.
+    Returns (tau, f, df, d2f, status, ux, uy): status 1 found, 0 separated by the world axis
+    (ux, uy), 3 not found; f, df, d2f = f and its derivatives at tau.
     """
     F, Gx, Gy, lx, ly, h = _seed_eval(alpha, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
     if check_axis and F >= 0.0:
@@ -434,7 +572,7 @@ def _intersection_seed(alpha, check_axis, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i,
         uy = math.sin(alpha)
         hj = _support_local(Aj, Bj, n1j, n2j, -(cj * ux + sj * uy), -(-sj * ux + cj * uy))[2]
         if h + hj < (xj - xi) * ux + (yj - yi) * uy:
-            return 0.0, 0.0, 0.0, 0, ux, uy
+            return 0.0, 0.0, 0.0, 0.0, 0, ux, uy
     # outside j: i's support point along j's inward gradient direction there is usually far closer to
     # i's deepest point into j (the common-normal fixed point); keep it while F_j decreases
     for _ in range(NORMAL_SEED_ITERS):
@@ -453,23 +591,44 @@ def _intersection_seed(alpha, check_axis, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i,
         F, Gx, Gy, lx, ly = F2, Gx2, Gy2, lx2, ly2
     if F < 0.0:
         t = _chart_inv(lx, ly, Ai, Bi, n1i, n2i, k1i, k2i)
-        f, df, _, _ = _cross_eval(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+        f, df, d2, _, _, _, _, _, _, _ = _cross_eval2(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj,
+                                                   cj, sj, Aj, Bj, n1j, n2j)
         if f < 0.0:
-            return t, f, df, 1, 0.0, 0.0
+            return t, f, df, d2, 1, 0.0, 0.0
     return _descend(_chart_inv(lx, ly, Ai, Bi, n1i, n2i, k1i, k2i), xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
                     xj, yj, cj, sj, Aj, Bj, n1j, n2j)
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
+def _descent_newton(f, df, d2, deg, dirn):
+    """Newton step towards the minimiser of f along the chart, or 0 where it does not go downhill
+    (direction dirn) or its curvature is not positive. The step is Newton's on the derivative of
+    (F_j + 1)^(2/m), m the local degree of F_j + 1: a monotone transform of f with the same
+    minimiser that grows like the squared distance for any n (as F_j itself does for an ellipse),
+    so that flat-sided j (n = 25) converge about as fast as ellipses; no ``pow``, the factor
+    (F_j + 1)^(2/m - 1) cancels. At most 0.5 chart units."""
+    den = d2 - (1.0 - 2.0 / deg) * df * df / (f + 1.0) if deg > 2.0 else d2
+    if not (den > 0.0):
+        return 0.0
+    dx = -df / den
+    if dx * dirn <= 0.0:
+        return 0.0
+    return math.copysign(min(abs(dx), 0.5), dx)
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
 def _descend(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j):
-    """Minimise f(tau) = F_j(x_i(tau)) from t until f < 0: a 0.02 step downhill, then secant steps on f'
-    (1x to 4x the last step) until the minimum is bracketed, then Illinois regula falsi on f'; every
-    third Illinois point also tries j's normal there as a separating axis (``_axis_separates``).
-    Returns (tau, f, df, status 1 found / 0 separated / 3 not found, ux, uy), (ux, uy) the separating
-    world axis when status is 0."""
-    f, df, _, _ = _cross_eval(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+    """Minimise f(tau) = F_j(x_i(tau)) from t until f < 0: Newton steps (``_descent_newton``) where
+    they go on downhill, else a 0.02 step downhill, then secant steps on f' (1x to 4x the last step),
+    until the minimum is bracketed, then Illinois regula falsi on f'; every third Illinois point
+    also tries j's normal there as a separating axis (``_axis_separates``).
+    Evaluations by ``_cross_eval2``, so that the point found comes with its analytic f''.
+    Returns (tau, f, df, d2f, status 1 found / 0 separated / 3 not found, ux, uy), (ux, uy) the
+    separating world axis when status is 0."""
+    f, df, d2, _, _, _, _, _, _, deg = _cross_eval2(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj,
+                                                    cj, sj, Aj, Bj, n1j, n2j)
     if f < 0.0:
-        return t, f, df, 1, 0.0, 0.0
+        return t, f, df, d2, 1, 0.0, 0.0
     dirn = -1.0 if df > 0.0 else 1.0
     step = 0.02
     a = t
@@ -478,49 +637,77 @@ def _descend(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, 
     bracketed = False
     b = t
     dfb = df
-    tn = a + dirn * step
+    nw = _descent_newton(f, df, d2, deg, dirn)
+    tn = a + (nw if nw != 0.0 else dirn * step)
     for _ in range(SEED_ITERS):
-        fn, dfn, _, _ = _cross_eval(tn, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+        fn, dfn, d2n, _, _, _, _, _, _, degn = _cross_eval2(tn, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+                                                            xj, yj, cj, sj, Aj, Bj, n1j, n2j)
         if fn < 0.0:
-            return tn, fn, dfn, 1, 0.0, 0.0
+            return tn, fn, dfn, d2n, 1, 0.0, 0.0
         if dirn * dfn > 0.0:
             b = tn
             dfb = dfn
             bracketed = True
+            f = fn
+            d2 = d2n
+            deg = degn
             break
-        # secant on f' predicts the minimiser; at least 1x and at most 4x the last step, <= 0.5
+        # the Newton step of the transformed f' where it goes on downhill; else the secant on f'
+        # predicts the minimiser, at least 1x and at most 4x the last step; <= 0.5
         last = tn - a
-        den = dfn - dfa
-        grow = 2.0
-        if den * last > 0.0:
-            grow = min(max((-dfn * last / den) / last, 1.0), 4.0)
-        nxt = grow * last
-        if abs(nxt) > 0.5:
-            nxt = math.copysign(0.5, nxt)
+        nxt = _descent_newton(fn, dfn, d2n, degn, dirn)
+        if nxt == 0.0:
+            den = dfn - dfa
+            grow = 2.0
+            if den * last > 0.0:
+                grow = min(max((-dfn * last / den) / last, 1.0), 4.0)
+            nxt = grow * last
+            if abs(nxt) > 0.5:
+                nxt = math.copysign(0.5, nxt)
         a = tn
         fa = fn
         dfa = dfn
         tn = a + nxt
     if not bracketed:
-        return t, f, df, 3, 0.0, 0.0
+        return t, f, df, d2, 3, 0.0, 0.0
     # order the bracket so that f'(lo) < 0 < f'(hi)
     if a < b:
         lo, glo, hi, ghi = a, dfa, b, dfb
     else:
         lo, glo, hi, ghi = b, dfb, a, dfa
     if not (glo < 0.0 < ghi):
-        return t, f, df, 3, 0.0, 0.0
+        return t, f, df, d2, 3, 0.0, 0.0
     side = 0
+    # the latest point (b) and its values: a Newton step from it is taken when it stays inside the
+    # bracket and is at most half the step before (so it cannot ping-pong), else the Illinois point
+    xl = b
+    gl = dfb
+    last = abs(b - a)
+    width = hi - lo
     for it in range(3 * SEED_ITERS):
         x = (lo * ghi - hi * glo) / (ghi - glo)
-        fx, gx, wx, wy = _cross_eval(x, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+        nw = _descent_newton(f, gl, d2, deg, 1.0 if gl < 0.0 else -1.0)
+        if nw != 0.0 and lo < xl + nw < hi and abs(nw) <= 0.5 * last:
+            x = xl + nw
+        elif it % 3 == 2:
+            if hi - lo > 0.5 * width:
+                x = 0.5 * (lo + hi)  # three steps did not halve the bracket: bisect
+            width = hi - lo
+        last = abs(x - xl)
+        fx, gx, hx, wx, wy, _, _, _, _, dgx = _cross_eval2(x, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj,
+                                                           yj, cj, sj, Aj, Bj, n1j, n2j)
         if fx < 0.0:
-            return x, fx, gx, 1, 0.0, 0.0
+            return x, fx, gx, hx, 1, 0.0, 0.0
+        xl = x
+        gl = gx
+        f = fx
+        d2 = hx
+        deg = dgx
         if it % 3 == 0:
             sep, ux, uy = _axis_separates(wx, wy, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj,
                                           n1j, n2j)
             if sep:
-                return x, fx, gx, 0, ux, uy
+                return x, fx, gx, hx, 0, ux, uy
         if gx < 0.0:
             lo = x
             glo = gx
@@ -535,7 +722,7 @@ def _descend(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, 
             side = 1
         if hi - lo <= 1e-13:
             break
-    return t, f, df, 3, 0.0, 0.0
+    return t, f, df, d2, 3, 0.0, 0.0
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
@@ -561,40 +748,46 @@ def _separates(ux, uy, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj,
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
-def _exit_root(t0, f0, df0, direction, first, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+def _exit_root(t0, f0, df0, d2f0, direction, first, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
                xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter):
     """The first crossing met walking from t0 (inside j) along ``direction`` (+1/-1).
 
-    First step ``first`` (> 0) if given, then Newton on f(tau) while f rises that way (else doubling
-    steps from 0.05), steps clamped to half a
-    chart unit; once a point outside j is seen the root is kept in the bracket [last inside, first
-    outside] and a step leaving it is replaced by bisection. Stops at |f| <= tol plus one free Newton
-    polish. Returns (tau, ok, px, py): the world point of the root is the last evaluated point moved
-    along its tangent by the final (unevaluated) step, error ~ |x''|·step², the order of the root's own
-    remaining error, instead of a further chart evaluation.
+    First step ``first`` (> 0) if given, then Halley's method on f(tau) (f'' analytic,
+    ``_cross_eval2``; Newton where Halley's denominator is small) while f rises that way (else
+    doubling steps from 0.05), steps clamped to half a chart unit; once a point outside j is seen
+    the root is kept in the bracket [last inside, first outside] and a step leaving it is replaced by
+    bisection. Stops at |f| <= tol plus one free polish, or at a step below ``_ray_small`` in chart
+    units (then the remaining error is ~step³, or ~step² after a Newton step). Returns
+    (tau, ok, px, py): the world point of the root is the last evaluated point moved along its
+    second-order Taylor polynomial by the final (unevaluated) step instead of a further chart
+    evaluation.
     """
     x = t0
     f = f0
     df = df0
+    d2 = d2f0
     lo = t0
     hi = t0
     have_hi = False
     step = 0.05
-    small = 1e-2 * math.sqrt(tol)
-    have_pt = False  # (wx, wy, wdx, wdy): point and tangent at x, once x has been evaluated here
+    small_n, small_h = _ray_small(tol, 1.0)
+    have_pt = False  # point, tangent and second derivative at x, once x has been evaluated here
     wx = 0.0
     wy = 0.0
     wdx = 0.0
     wdy = 0.0
+    wddx = 0.0
+    wddy = 0.0
     for it in range(max_iter + 40):
         if it == 0 and first > 0.0:
             xn = x + direction * first  # the caller's quadratic-model prediction
         elif direction * df > 0.0:
-            xn = x - f / df
-            if abs(xn - x) <= small and (not have_hi or min(lo, hi) <= xn <= max(lo, hi)):
-                # quadratic convergence: the remaining error is ~K·step² << tol
+            st, cubic = _halley_step(f, df, d2)
+            xn = x - st
+            if abs(st) <= (small_h if cubic else small_n) and (not have_hi or min(lo, hi) <= xn <= max(lo, hi)):
+                # converged: the remaining error is ~step³ (Halley) or ~step² (Newton), << tol
                 if have_pt:
-                    return xn, True, wx + wdx * (xn - x), wy + wdy * (xn - x)
+                    return xn, True, wx + (wdx + 0.5 * wddx * (-st)) * (-st), wy + (wdy + 0.5 * wddy * (-st)) * (-st)
                 px, py = _chart_world(xn, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i)
                 return xn, True, px, py
         else:
@@ -610,14 +803,16 @@ def _exit_root(t0, f0, df0, direction, first, xi, yi, ci, si, Ai, Bi, n1i, n2i, 
                 xn = x + direction * step
             if direction * (xn - t0) >= 4.0:
                 return x, False, 0.0, 0.0
-        fn, dfn, wx, wy, wdx, wdy = _cross_eval_t(xn, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
-                                                  xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+        fn, dfn, d2n, wx, wy, wdx, wdy, wddx, wddy, _ = _cross_eval2(
+            xn, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
         have_pt = True
         if abs(fn) <= tol:
             if dfn != 0.0:
-                xp = xn - fn / dfn
+                st, _ = _halley_step(fn, dfn, d2n)
+                xp = xn - st
                 if abs(xp - xn) <= abs(hi - lo) or not have_hi:
-                    return xp, True, wx + wdx * (xp - xn), wy + wdy * (xp - xn)
+                    d = xp - xn
+                    return xp, True, wx + (wdx + 0.5 * wddx * d) * d, wy + (wdy + 0.5 * wddy * d) * d
             return xn, True, wx, wy
         if fn < 0.0:
             lo = xn
@@ -630,32 +825,34 @@ def _exit_root(t0, f0, df0, direction, first, xi, yi, ci, si, Ai, Bi, n1i, n2i, 
         x = xn
         f = fn
         df = dfn
+        d2 = d2n
     return x, False, 0.0, 0.0
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
-def _crossings_from_seed(t0, f0, df0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+def _crossings_from_seed(t0, f0, df0, d2f0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
                          xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter):
     """Both crossings around a seed inside j. Returns (tau_A, tau_B, ok) with tau_A < t0 < tau_B.
 
-    The first step on each side comes from the quadratic model f0 + f'·d + f''·d²/2 = 0, with f'' by a
-    forward difference (one evaluation; near the deepest point f' ~ 0 and Newton alone would overshoot
-    the tiny arc of a shallow contact by orders of magnitude).
+    The first step on each side comes from the quadratic model f0 + f'·d + f''·d²/2 = 0, with the
+    analytic f'' of the seed (d2f0; NaN: evaluated here). Near the deepest point f' ~ 0, and Newton
+    alone would overshoot the tiny arc of a shallow contact by orders of magnitude.
     """
-    eps = 1e-7
-    f1, df1, _, _ = _cross_eval(t0 + eps, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
-    c2 = (df1 - df0) / eps
+    c2 = d2f0
+    if not math.isfinite(c2):
+        c2 = _cross_eval2(t0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j,
+                          n2j)[2]
     first_a = 0.0
     first_b = 0.0
     if c2 > 0.0:
         disc = math.sqrt(df0 * df0 - 2.0 * c2 * f0)
         first_b = (-df0 + disc) / c2
         first_a = (df0 + disc) / c2
-    ta, ok1, ax, ay = _exit_root(t0, f0, df0, -1.0, first_a, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+    ta, ok1, ax, ay = _exit_root(t0, f0, df0, c2, -1.0, first_a, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
                          xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
     if not ok1:
         return 0.0, 0.0, False, 0.0, 0.0, 0.0, 0.0
-    tb, ok2, bx, by = _exit_root(t0, f0, df0, 1.0, first_b, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+    tb, ok2, bx, by = _exit_root(t0, f0, df0, c2, 1.0, first_b, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
                          xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
     if not ok2 or not (ta < t0 < tb) or tb - ta >= 4.0:
         return 0.0, 0.0, False, 0.0, 0.0, 0.0, 0.0
@@ -703,21 +900,23 @@ def _newton_cross(px, py, xi, yi, ci, si, iAi, iBi, n1i, n2i, xj, yj, cj, sj, iA
 
 @njit(cache=CACHE, fastmath=FASTMATH)
 def _ray_newton(mx, my, ux, uy, xc, yc, c, s, iA, iB, n1, n2, s0, tol, scale):
-    """Warm ``_ray_root``: plain Newton on f(s) = F(m + s u) from the last step's s0, no bracket and
-    no test of m first. Accepted as ``_ray_root`` accepts (|f| <= tol with a free polish, or a step
-    below ``1e-2 sqrt(tol) scale``) with s > 0 (m inside); anything else fails, and the caller goes
-    cold. iA, iB: reciprocal semi-axes [1/m]. Returns (s, ok)."""
+    """Warm ``_ray_root``: Halley's method (Newton where Halley's denominator is small) on
+    f(s) = F(m + s u) from the last step's s0, no bracket and no test of m first. Accepted as
+    ``_ray_root`` accepts (|f| <= tol or a step below ``_ray_small``, applied as a free polish) with
+    s > 0 (m inside); anything else fails, and the caller goes cold. iA, iB: reciprocal semi-axes
+    [1/m]. Returns (s, ok)."""
     x = s0
-    small = 1e-2 * math.sqrt(tol) * scale
+    small_n, small_h = _ray_small(tol, scale)
+    lux = c * ux + s * uy
+    luy = -s * ux + c * uy
     for _ in range(WARM_ITERS):
         lx, ly = _to_local(mx + x * ux, my + x * uy, xc, yc, c, s)
-        F, gx, gy = _grad_local_inv(lx, ly, iA, iB, n1, n2)
-        df = gx * (c * ux + s * uy) + gy * (-s * ux + c * uy)
+        F, df, d2 = _dir_derivs_inv(lx, ly, lux, luy, iA, iB, n1, n2)
         if not (df > 0.0):
             return x, False
-        step = F / df
+        step, cubic = _halley_step(F, df, d2)
         x -= step
-        if abs(F) <= tol or abs(step) <= small:
+        if abs(F) <= tol or abs(step) <= (small_h if cubic else small_n):
             return x, x > 0.0
         if abs(x - s0) > 0.25 * scale:
             return x, False
@@ -801,7 +1000,7 @@ def _intersection(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j,
     k1i, k2i = _kk(n1i, n2i)
     cold_axis = math.isnan(seed_alpha)
     alpha = math.atan2(yj - yi, xj - xi) if cold_axis else seed_alpha
-    t0, f0, df0, status, ux, uy = _intersection_seed(alpha, cold_axis, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i,
+    t0, f0, df0, d2f0, status, ux, uy = _intersection_seed(alpha, cold_axis, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i,
                                                      k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
     if status == 0:
         _store_axis(warm, ux, uy)
@@ -809,7 +1008,7 @@ def _intersection(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j,
     if status != 1:
         warm[2] = float(int(warm[2]) & W_MTD)
         return status, 0.0, 0.0, 0.0, 0.0, 0.0
-    ta, tb, ok, ax, ay, bx, by = _crossings_from_seed(t0, f0, df0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+    ta, tb, ok, ax, ay, bx, by = _crossings_from_seed(t0, f0, df0, d2f0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
                                                       xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
     if not ok:
         warm[2] = float(int(warm[2]) & W_MTD)
@@ -1233,7 +1432,7 @@ def _overlap_area(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, 
             return 1, math.pi * rmin * rmin, 0.0
     k1i, k2i = _kk(n1i, n2i)
     k1j, k2j = _kk(n1j, n2j)
-    t0, f0, df0, status, _, _ = _intersection_seed(math.atan2(yj - yi, xj - xi), True, xi, yi, ci, si,
+    t0, f0, df0, d2f0, status, _, _ = _intersection_seed(math.atan2(yj - yi, xj - xi), True, xi, yi, ci, si,
                                                    Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
     if status == 0:
         return 0, 0.0, 0.0
@@ -1244,11 +1443,11 @@ def _overlap_area(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, 
             return 0, 0.0, 0.0
         if r[0] < 0:
             return -1, 0.0, 0.0
-        t0, f0, df0, status, _, _ = _intersection_seed(warm[3], False, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i,
+        t0, f0, df0, d2f0, status, _, _ = _intersection_seed(warm[3], False, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i,
                                                        k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
         if status != 1:
             return -1, 0.0, 0.0
-    ta, tb, ok, _, _, _, _ = _crossings_from_seed(t0, f0, df0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+    ta, tb, ok, _, _, _, _ = _crossings_from_seed(t0, f0, df0, d2f0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
                                                   xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
     if not ok:
         return -1, 0.0, 0.0

@@ -96,6 +96,7 @@ _purge_stale_kernel_caches()
 from solver import forces as _forces
 from solver._jit import CACHE, FASTMATH
 from solver.broadphase import _build_pairs, _build_walls, build_wall_grid
+from solver.disc_pairs import _disc_rows
 from solver.errors import SolverError
 from solver.forces import EXT_CACHE, _gather_pairs, _pair_rows, _wall_rows, damping_ratio
 from solver.integrate import (_commit_one, _kick_predict_par, _kick_predict_range, _predict_par,
@@ -245,11 +246,17 @@ def _pairs_range(lo, hi, direct, PT, NL, TB, fpar, ipar, hist_dt, out):
      minsemi, ids, aabb, pos_prev, xnew, pos_ref, fw, wpow, rm_reason) = PT
     nb_start, nb_j, nb_hist, nb_warm, nb_start2, nb_j2, nb_hist2, nb_warm2, ef, ecode = NL
     kn, kt, zeta, mu, mur = TB
-    nc, nfb, nfail, bi, bj, bd = _pair_rows(
-        lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, alive, minsemi, aabb,
-        nb_start, nb_j, nb_hist, nb_warm, ef, ecode, frc, trq, direct, kn, kt, zeta, mu, mur,
-        ipar[0], ipar[1], fpar[3], ipar[2], fpar[0], hist_dt, ipar[3] != 0, ipar[4] != 0,
-        fpar[2])
+    if ipar[3] != 0 and ipar[0] == NORMAL_LINEAR:  # discs only, linear law: the lean loop
+        nc, nfb, nfail, bi, bj, bd = _disc_rows(
+            lo, hi, pos, vel, om, rb, mass, inertia, mat, alive, minsemi, nb_start, nb_j, nb_hist,
+            nb_warm, ef, ecode, frc, trq, direct, kn, kt, zeta, mu, mur, fpar[0], hist_dt,
+            ipar[4] != 0, fpar[2])
+    else:
+        nc, nfb, nfail, bi, bj, bd = _pair_rows(
+            lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, alive, minsemi, aabb,
+            nb_start, nb_j, nb_hist, nb_warm, ef, ecode, frc, trq, direct, kn, kt, zeta, mu, mur,
+            ipar[0], ipar[1], fpar[3], ipar[2], fpar[0], hist_dt, ipar[3] != 0, ipar[4] != 0,
+            fpar[2])
     out[0] = nc
     out[1] = nfb
     out[2] = nfail

@@ -225,17 +225,21 @@ def tangential_force(ux, uy, nx, ny, vtx, vty, dt, kt, ct, mu, fn):
     Returns:
         (ftx, fty, ux, uy): force on i [N] and the updated spring [m].
     """
-    # rotate the old spring into the current tangent plane, keeping its length
+    # rotate the old spring into the current tangent plane, keeping its length: in 2D that is
+    # |u| along the tangent t = (-n_y, n_x), signed as u . t (one sqrt, no division; a spring
+    # exactly along the normal has no tangential part and is dropped)
     un = ux * nx + uy * ny
     if un != 0.0:
-        mag2 = ux * ux + uy * uy
-        ux -= un * nx
-        uy -= un * ny
-        new2 = ux * ux + uy * uy
-        if new2 > 0.0:
-            s = math.sqrt(mag2 / new2)
-            ux *= s
-            uy *= s
+        ut = uy * nx - ux * ny
+        if ut != 0.0:
+            L = math.sqrt(ux * ux + uy * uy)
+            if ut < 0.0:
+                L = -L
+            ux = -L * ny
+            uy = L * nx
+        else:
+            ux = 0.0
+            uy = 0.0
     ux += vtx * dt
     uy += vty * dt
     ftx = -kt * ux - ct * vtx
@@ -500,6 +504,9 @@ def _pair_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
         xi = pos[i, 0]
         yi = pos[i, 1]
         ri = rb[i]
+        fxi = 0.0  # the force and torque on i, summed over its row, added once (as _gather_pairs)
+        fyi = 0.0
+        tqi = 0.0
         for e in range(e0, e1):
             j = nj[e]
             if alive[j] == 0:
@@ -623,11 +630,11 @@ def _pair_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
                 ti += tr
                 tj -= tr
             if direct:
-                frc[i, 0] += fx
-                frc[i, 1] += fy
+                fxi += fx
+                fyi += fy
+                tqi += ti
                 frc[j, 0] -= fx
                 frc[j, 1] -= fy
-                trq[i] += ti
                 trq[j] += tj
             else:
                 ef[e, 0] = fx
@@ -644,24 +651,36 @@ def _pair_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
                     bad_j = j
                     bad_d = delta
             ecode[e] = code
+        if direct:
+            frc[i, 0] += fxi
+            frc[i, 1] += fyi
+            trq[i] += tqi
     return ncont, nfb, nfail, bad_i, bad_j, bad_d
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
 def _gather_pairs(n, start, nj, ef, ecode, frc, trq):
-    """Serial scatter of the per-entry pair forces (parallel mode): +f on i, -f on j."""
+    """Serial scatter of the per-entry pair forces (parallel mode): +f on i, -f on j, in the
+    order of the one-thread loops (each -f at once, the row's +f summed and added at its end), so
+    that one and several threads agree bitwise."""
     for i in range(n):
+        fxi = 0.0
+        fyi = 0.0
+        tqi = 0.0
         for e in range(start[i], start[i + 1]):
             code = ecode[e]
             if code == 0 or code == 3:
                 continue
             j = nj[e]
-            frc[i, 0] += ef[e, 0]
-            frc[i, 1] += ef[e, 1]
+            fxi += ef[e, 0]
+            fyi += ef[e, 1]
+            tqi += ef[e, 2]
             frc[j, 0] -= ef[e, 0]
             frc[j, 1] -= ef[e, 1]
-            trq[i] += ef[e, 2]
             trq[j] += ef[e, 3]
+        frc[i, 0] += fxi
+        frc[i, 1] += fyi
+        trq[i] += tqi
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)

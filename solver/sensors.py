@@ -74,7 +74,11 @@ def _end_of_step(n, t0, dt, pos, th, vel, om, pos_prev, alive, ids, rm_reason, d
             continue
         x = pos[i, 0]
         y = pos[i, 1]
-        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(vel[i, 0])
+        # a NaN or an infinity anywhere makes the sum NaN or infinite, and then sum - sum is not 0
+        # (one test per seed instead of six; an overflow of the sum alone gets the full test)
+        tot = x + y + vel[i, 0] + vel[i, 1] + om[i] + th[i]
+        if tot - tot != 0.0 and not (
+                math.isfinite(x) and math.isfinite(y) and math.isfinite(vel[i, 0])
                 and math.isfinite(vel[i, 1]) and math.isfinite(om[i]) and math.isfinite(th[i])):
             counters[10] = FAIL_NAN
             counters[11] = i

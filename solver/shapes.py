@@ -83,6 +83,8 @@ SUPPORT_TOL = 1e-14
 _RADIUS_SCAN = 128
 #: Largest 4·exponent taken by the multiplication fast path of ``_pow_pos`` (exponents up to 16).
 POW_FAST_MAX = 64.0
+_ONE_THIRD = 1.0 / 3.0
+_TWO_THIRDS = 2.0 / 3.0
 
 
 # ----------------------------------------------------------------------------------------------- kernels
@@ -118,8 +120,8 @@ def _pow_pos(a, e):
     """a^e for a >= 0 and a real exponent e, without ``pow`` when 4e is an integer in [0, POW_FAST_MAX].
 
     e = k + j/4 (integer n: n, n - 1; half-integers; the 1/2, 1/4, 3/4 roots of n = 2, 4): a^k by
-    squaring times sqrt(a) and/or sqrt(sqrt(a)). Agrees with ``a ** e`` to a few ulp (tests/test_fastpaths.py).
-    Any other exponent: one ``pow``.
+    squaring times sqrt(a) and/or sqrt(sqrt(a)); e = 1/3, 2/3 (the roots of n = 3): ``cbrt``.
+    Agrees with ``a ** e`` to a few ulp (tests/test_fastpaths.py). Any other exponent: one ``pow``.
     """
     if e == 2.0:  # the common n - 1 of n = 3 (and n of discs), without the quarter dispatch
         return a * a
@@ -127,6 +129,11 @@ def _pow_pos(a, e):
         return a
     if e == 3.0:
         return a * a * a
+    if e == _ONE_THIRD:  # the chart's 1/n of n = 3 (maize): a cube root, several times cheaper than pow
+        return np.cbrt(a)
+    if e == _TWO_THIRDS:  # 1/q of the n = 3 support function (q = 3/2)
+        c = np.cbrt(a)
+        return c * c
     t = 4.0 * e
     if 0.0 <= t <= POW_FAST_MAX:
         k = int(t)
@@ -177,6 +184,49 @@ def _inside(x, y, xc, yc, th, A, B, n1, n2):
 def _grad_local(lx, ly, A, B, n1, n2):
     """(F, dF/dx, dF/dy) at a local point."""
     return _grad_local_inv(lx, ly, 1.0 / A, 1.0 / B, n1, n2)
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _dir_derivs_inv(lx, ly, dx, dy, iA, iB, n1, n2):
+    """F at a local point and its first and second derivatives along the local direction (dx, dy):
+    (F, dF/ds, d2F/ds2), from the same one ``pow`` per term as ``_grad_local_inv`` (the second
+    derivative of |u|^n is n (n - 1) |u|^(n-1) / |u|; infinite at u = 0 for n < 2). For Halley's
+    method along a ray."""
+    u = lx * iA
+    v = ly * iB
+    du = dx * iA
+    dv = dy * iB
+    if n1 == 2.0:
+        fu = u * u
+        g1 = 2.0 * u * du
+        h1 = 2.0 * du * du
+    else:
+        au = abs(u)
+        if au == 0.0:
+            fu = 0.0
+            g1 = 0.0
+            h1 = 0.0 if (n1 > 2.0 or du == 0.0) else math.inf
+        else:
+            p = _pow_pos(au, n1 - 1.0)
+            fu = p * au
+            g1 = n1 * p * du if u > 0.0 else -n1 * p * du
+            h1 = n1 * (n1 - 1.0) * (p / au) * du * du
+    if n2 == 2.0:
+        fv = v * v
+        g2 = 2.0 * v * dv
+        h2 = 2.0 * dv * dv
+    else:
+        av = abs(v)
+        if av == 0.0:
+            fv = 0.0
+            g2 = 0.0
+            h2 = 0.0 if (n2 > 2.0 or dv == 0.0) else math.inf
+        else:
+            p = _pow_pos(av, n2 - 1.0)
+            fv = p * av
+            g2 = n2 * p * dv if v > 0.0 else -n2 * p * dv
+            h2 = n2 * (n2 - 1.0) * (p / av) * dv * dv
+    return fu + fv - 1.0, g1 + g2, h1 + h2
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)

@@ -44,3 +44,24 @@ def test_engine_warm_reports_the_engine_call_sequence():
     assert 0.0 <= r["cold_fraction"] < 0.2
     assert math.isfinite(r["ns_per_warm_contact"]) and r["ns_per_warm_contact"] > 0.0
     assert math.isfinite(r["ns_per_apart_pair"]) and r["ns_per_apart_pair"] > 0.0
+
+
+def test_seeds_mix_holds_the_preset_shapes_and_overlaps():
+    """--mix seeds: discs, ellipses to 1:3 and n = 3, 4 superellipses (what the seed presets use),
+    every pair overlapping; an unknown mix is refused with one line."""
+    from solver.contact import contact_batch
+
+    pi, si, pj, sj, frac = bench_contact.make_pairs(160, seed=2, mix="seeds")
+    for s in (si, sj):
+        assert set(np.unique(s[:, 2:])) == {2.0, 3.0, 4.0}
+        assert (s[:, 2] == s[:, 3]).all() and (s[:, 0] / s[:, 1] <= 3.0 + 1e-12).all()
+        assert ((s[:, 0] == s[:, 1]) & (s[:, 2] == 2.0)).any()  # discs are in
+    r = contact_batch(pi, si, pj, sj, method="mtd", tol=1e-12)
+    assert (r.overlap > 0).all()
+    rows = bench_contact.run(methods=["intersection"], tols=(1e-10,), n_pairs=48, seed=2, repeat=1,
+                             n_check=1, mix="seeds")
+    assert rows[0]["mix"] == "seeds" and rows[0]["failures"] == 0 and rows[0]["missed"] == 0
+    import pytest
+
+    with pytest.raises(ValueError, match="mix 'x'"):
+        bench_contact.make_pairs(4, mix="x")

@@ -45,9 +45,19 @@ def test_pow_pos_quarter_exponents_match_math_pow():
     assert worst <= 1e-14
 
 
+def test_pow_pos_cube_roots_match_math_pow():
+    """1/3 and 2/3 (the chart and support roots of n = 3) go through cbrt: the same values to 5e-15
+    (pow raises to the float nearest 1/3, 1.9e-17 off (3.7e-17 for 2/3), so it drifts from the
+    true root by that times |ln a|: up to 2.6e-15 at a = 1e-30; cbrt is the closer one)."""
+    rng = np.random.default_rng(RNG_SEED + 2)
+    for e in (1.0 / 3.0, 2.0 / 3.0):
+        for x in np.concatenate([10.0 ** rng.uniform(-30, 3, 60), rng.uniform(0.0, 1.0, 60), [0.0, 1.0]]):
+            assert _pow_pos(x, e) == pytest.approx(math.pow(x, e), rel=5e-15, abs=0.0)
+
+
 def test_pow_pos_other_exponents_are_pow():
     rng = np.random.default_rng(RNG_SEED + 1)
-    for e in (0.3, 1.0 / 3.0, 2.3, _off(3.0), 17.0, 16.5, 40.0):
+    for e in (0.3, _off(1.0 / 3.0), 2.3, _off(3.0), 17.0, 16.5, 40.0):
         for x in 10.0 ** rng.uniform(-5, 2, 20):
             assert _pow_pos(x, e) == pytest.approx(math.pow(x, e), rel=1e-15, abs=0.0)
 
