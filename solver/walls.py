@@ -104,7 +104,7 @@ from numba import njit
 
 from solver._jit import CACHE, FASTMATH
 from solver.model import WALL_ARC, WALL_ELLIPSE_ARC, WALL_SEGMENT
-from solver.shapes import _grad_local, _support_local, check_shapes
+from solver.shapes import _dir_derivs_inv, _grad_local, _support_local, check_shapes
 
 __all__ = ["wall_contact_batch", "wall_bbox", "wall_endpoints", "wall_tangents", "wall_joints",
            "WALL_MARCH_MAX", "WALL_SCAN", "WALL_SCAN_CONE", "JOINT_TOL", "SMOOTH_JOINT_DEG"]
@@ -210,13 +210,14 @@ def _ray_exit(ox, oy, dx, dy, A, B, n1, n2, rb, x0, xtol, max_iter):
 
     ``g(s) = F(O + s d)`` is convex, ``g(0) < 0``; closed form for n1 = n2 = 2, else bracketed between
     the exits from an inscribed and a circumscribed simple shape (or the bounding circle ``rb``).
-    ``x0 < 0`` starts Newton from the far end (monotone for a convex g).
-    Returns ``(s, ok)``; O on or outside the boundary gives ``(0, True)``.
+    ``x0 < 0`` starts from the far end. Returns ``(s, ok)``; O on or outside the boundary gives
+    ``(0, True)`` (for n1 = n2 = 2 at once; otherwise the bracketed solve closes on 0 within xtol,
+    which spares the common case, O inside, a test evaluation).
     """
-    f0 = _grad_local(ox, oy, A, B, n1, n2)[0]
-    if f0 >= 0.0:
-        return 0.0, True
     if n1 == 2.0 and n2 == 2.0:
+        f0 = _grad_local(ox, oy, A, B, n1, n2)[0]
+        if f0 >= 0.0:
+            return 0.0, True
         # ellipse: F along the ray is a quadratic with F(0) < 0, one positive root
         ia2 = 1.0 / (A * A)
         ib2 = 1.0 / (B * B)
@@ -263,7 +264,49 @@ def _ray_exit(ox, oy, dx, dy, A, B, n1, n2, rb, x0, xtol, max_iter):
         return 0.0, False
     if x0 < 0.0:
         x0 = hi
-    return _root(_MODE_LINE, ox, oy, dx, dy, 0.0, 0.0, A, B, n1, n2, lo, hi, x0, xtol, max_iter)
+    return _line_root(ox, oy, dx, dy, A, B, n1, n2, lo, hi, x0, xtol, max_iter)
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _line_root(ox, oy, dx, dy, A, B, n1, n2, lo, hi, x0, xtol, max_iter):
+    """The root of the convex g(s) = F(O + s d) in the bracket g(lo) < 0 <= g(hi), by Halley's method
+    (g' and g'' from the same ``pow`` as g, ``_dir_derivs_inv``; Newton where Halley's denominator is
+    small) kept in the bracket (bisection for a step leaving it). Stops at a step below
+    ``1e-2 sqrt(xtol s_ref)`` after a Newton step or ``3e-4 (xtol/s_ref)^(1/4) s_ref`` after a Halley
+    step, s_ref = max(A, B) (the remaining error is ~step² or ~step³ in units of the size, far below
+    xtol), with the step applied as a free polish, or when the bracket is below xtol. Returns (s, ok)."""
+    size = max(A, B)
+    tol = xtol / size
+    small_n = 1e-2 * math.sqrt(tol) * size
+    small_h = 3e-4 * math.sqrt(math.sqrt(tol)) * size
+    iA = 1.0 / A
+    iB = 1.0 / B
+    x = min(max(x0, lo), hi)
+    for _ in range(max_iter):
+        g, dg, d2 = _dir_derivs_inv(ox + x * dx, oy + x * dy, dx, dy, iA, iB, n1, n2)
+        if g == 0.0:
+            return x, True
+        if g < 0.0:
+            lo = x
+        else:
+            hi = x
+        xn = -1.0
+        cubic = False
+        if dg > 0.0:
+            st = g / dg
+            den = 1.0 - 0.5 * st * d2 / dg
+            if den > 0.5:  # False for NaN (infinite g'' at an axis point of n < 2): Newton
+                st = st / den
+                cubic = True
+            xn = x - st
+            if abs(st) <= (small_h if cubic else small_n) and lo <= xn <= hi:
+                return xn, True
+        if not (lo < xn < hi):
+            xn = 0.5 * (lo + hi)
+        if hi - lo <= xtol:
+            return 0.5 * (lo + hi), True
+        x = xn
+    return x, False
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
