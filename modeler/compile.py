@@ -349,6 +349,8 @@ def compile_scene(scene: Scene):
         threads=int(run.threads), seed=int(run.seed),
         kind_names=kind_names, material_names=mat_names, part_names=tuple(spec.parts),
         sensor_names=sensor_names,
+        wall_compliant=np.ascontiguousarray(np.array(
+            [1 if p.compliant else 0 for p in spec.parts.values()], dtype=np.uint8)[wall_part]),
     )
 
     # report settings
@@ -393,7 +395,8 @@ def compile_scene(scene: Scene):
                       "sources": s.sources} for k, s in scene.seeds.items()},
         "interactions": pair_detail,
         "parts": {p: {"layers": scene.part_layers[p], "center": part_center[i].tolist(),
-                      "walls": int(np.sum(wall_part == i))}
+                      "walls": int(np.sum(wall_part == i)),
+                      "compliant": bool(spec.parts[p].compliant)}
                   for i, p in enumerate(spec.parts)},
         "feeds": [{"seeds": int(np.sum(placed.feed == i)), "capacity": placed.capacity[i]}
                   for i in range(len(spec.feeds))],

@@ -47,6 +47,38 @@ Stiffness ``kn`` [N/m] (force per overlap depth for the whole seed thickness, as
 
 ``kt`` [N/m] defaults to 2/7 kn: for a linear spring-dashpot the tangential and normal oscillation
 periods match at kt/kn = 2/7 (a solid sphere; Schäfer, Dippel & Wolf 1996), the usual DEM default.
+
+Compliant parts (``[parts.x] compliant = true``: a brush or flap whose surface yields). The
+seed-part overlap is then the bristles' deflection, not an interpenetration of solids, so it may be
+as deep as a seed (the engine's deep-overlap and tunnelling watchdogs skip these contacts); the force
+law is unchanged, and its stiffness comes from the pair table as usual. It has to be low: the
+stiffness that lets a pocket drag a seed under the brush, not the "auto" one (which keeps overlaps
+to 5 % of a seed and, against a pocket wall, locks the seed as a rigid brush does). A seed preset
+therefore carries a default pair stiffness, but only for the ``brush`` wall preset
+(``[pairs.brush] kn``), from the rule
+
+.. math::  k_n = \\frac{N_{brush}\\, m\\, g}{d},\\qquad N_{brush} = 500
+
+(`brush_kn`, `BRUSH_WEIGHTS`): the brush pushes with 500 seed weights when bent by one seed width
+d = 2 min(a, b), m the preset's nominal seed mass. Wheat (m = 6.23e-5 kg, d = 3.26 mm):
+kn = 93.7 N/m, 0.31 N at one grain width; soybean 169.5 N/m; maize 306 N/m. Why 500:
+
+* enough to wipe: far more than the few seed weights by which the rim's friction and the seed mass
+  drag a loose seed, so seeds that are not held by a pocket wall stay behind; in the outer-fill
+  wheat scene a brush of 9.4 N/m (50 weights) let a grain half out of its pocket through, and the
+  casing's leading corner then locked it (t = 0.25 s), while 93.7-100 N/m wiped or seated such
+  grains (samples/outer_cell_wheat.toml, BENCHMARKS.md);
+* soft enough to yield: the force at one seed width stays a tenth of the force at which the rigid
+  seed-pocket contact ("auto" kn) reaches the deep-overlap limit (20 % of d/2): wheat 0.31 N
+  against 1.7 N, so a pocket that drags its seed under the brush never trips the watchdog there;
+* the order of a nylon strip brush: a PA6 bristle (E ≈ 3 GPa) of Ø 0.3 mm bends at
+  3 E I / L³ ≈ 7 N/m for an 8 mm free length, and some 15 of them press on a wheat grain's 2.9 mm
+  thickness, ≈ 100 N/m (an estimate, not a measurement: tag D).
+
+The "auto" and "elastic" rules make no sense for a brush (the brush preset has no modulus, so
+"elastic" is an error); a scene sets any other value with ``[interactions."wheat-brush"] kn = ...``.
+With ``compliant = false`` such a soft wall trips the deep-overlap watchdog, so the brush preset is
+for compliant parts.
 """
 
 from __future__ import annotations
@@ -81,6 +113,8 @@ __all__ = [
     "PILE_DEPTH",
     "EPS_PILE",
     "G_STANDARD",
+    "BRUSH_WEIGHTS",
+    "brush_kn",
 ]
 
 PRESET_DIR = Path(__file__).parent / "presets"
@@ -97,6 +131,8 @@ PILE_DEPTH = 20
 EPS_PILE = 0.005
 #: Standard gravity [m/s²] used by the "auto" rule.
 G_STANDARD = 9.81
+#: Brush rule: force of a compliant brush bent by one seed width, in seed weights.
+BRUSH_WEIGHTS = 500.0
 
 
 # ----------------------------------------------------------------------------------------- presets
@@ -129,6 +165,7 @@ class _PairValues(Spec):
     restitution: _Value
     friction: _Value
     rolling_friction: _Value
+    kn: Optional[_Value] = None     # only for a compliant wall (the brush rule, `brush_kn`)
 
 
 class _PresetFile(Spec):
@@ -192,10 +229,11 @@ def load_preset(name: str) -> Preset:
             verified[f"{section}.{key}"] = item.verified
     pairs, pair_sources = {}, {}
     for other, table in spec.pairs.items():
-        pairs[other] = {k: getattr(table, k).value for k in _PairValues.model_fields}
+        given = [k for k in _PairValues.model_fields if getattr(table, k) is not None]
+        pairs[other] = {k: getattr(table, k).value for k in given}
         pair_sources[other] = {k: f"preset {name}: {getattr(table, k).source} "
-                                  f"[{getattr(table, k).tag}]" for k in _PairValues.model_fields}
-        for k in _PairValues.model_fields:
+                                  f"[{getattr(table, k).tag}]" for k in given}
+        for k in given:
             verified[f"pairs.{other}.{k}"] = getattr(table, k).verified
     return Preset(name=spec.name, kind=spec.kind, description=spec.description, values=values,
                   sources=sources, verified=verified, pairs=pairs, pair_sources=pair_sources)
@@ -435,6 +473,19 @@ def auto_kn(mass: float, width: float, g: float = G_STANDARD) -> float:
     impact = mass * (V_IMPACT / (EPS_IMPACT * width)) ** 2
     pile = PILE_DEPTH * mass * g / (EPS_PILE * width)
     return float(max(impact, pile))
+
+
+def brush_kn(mass: float, width: float, g: float = G_STANDARD) -> float:
+    """Default stiffness [N/m] of a seed against a compliant brush (module docstring, "Compliant
+    parts"): kn = BRUSH_WEIGHTS m g / d, the brush pushing with 50 seed weights when bent by one
+    seed width.
+
+    Args:
+        mass: nominal seed mass [kg].
+        width: seed width d = 2 min(a, b) [m].
+        g: gravity [m/s²].
+    """
+    return float(BRUSH_WEIGHTS * mass * g / width)
 
 
 def elastic_kn(e1: float, nu1: float, e2: float, nu2: float, thickness: float) -> float:

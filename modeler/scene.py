@@ -17,7 +17,9 @@ Tables (every key below is optional unless marked *required*):
                     ``kt`` [N/m], ``kt_ratio``, ``restitution``, ``friction``, ``rolling_friction``.
 ``[interactions."a-b"]``  the same keys for one pair of materials (order of a, b irrelevant).
 ``[parts.N]``       ``layers`` *required* (a name or a list, case-insensitive), ``material``
-                    *required*, ``motion`` (see `modeler.motion`), ``two_sided`` (true).
+                    *required*, ``motion`` (see `modeler.motion`), ``two_sided`` (true),
+                    ``compliant`` (false; true: a brush or flap whose surface yields, see
+                    modeler/README.md "Compliant parts").
 ``[seeds.N]``       ``preset``, ``material``, ``shape = {a, b, n}`` or ``{a, b, n1, n2}`` [m],
                     ``thickness`` [m], ``size_cv``, ``size_range = [lo, hi]``, ``orientation``
                     ("random" or degrees). Missing values come from the seed preset ``preset``.
@@ -249,6 +251,9 @@ class PartSpec(Spec):
     material: str
     motion: MotionSpec = MotionSpec()
     two_sided: bool = True
+    #: a brush or flap whose surface yields: its seed overlaps are the bristles' deflection, so its
+    #: contacts are exempt from the engine's deep-overlap and tunnelling watchdogs
+    compliant: bool = False
 
     @field_validator("layers", mode="before")
     @classmethod

@@ -885,8 +885,26 @@ SAMPLES = {
                                                            "cell_depth": 12.5,
                                                            "cell_corner": 1.0,
                                                            "outlet_width": 30.0}),
-    # (no outer-fill wheat wheel: every pocket for a standing grain, 4.2-4.8 x 8.2 mm, locked a
-    # grain at the brush in all runs but one; see samples/README.md and BENCHMARKS.md)
+    # the Ø 100 mm outer-fill wheel with pockets for wheat (6.9 x 3.3 mm grains), for a scene whose
+    # brush is compliant (samples/outer_cell_wheat.toml): 16 oblong pockets 4.4 x 8.2 mm, a grain
+    # standing radially, wholly inside (8.2 mm > the longest grain, 8.0 mm at 1.15 x); 4.4 mm wide
+    # passes one grain but not two side by side, and the 5.4 mm mouth (0.5 mm fillets) keeps a lying
+    # grain (6.9 mm) out. The brush tip is 0.3 mm above the rim instead of 1.5 mm, so that a grain
+    # still standing out of its pocket bends the compliant bristles at the tip and is pressed into
+    # its pocket or wiped off there; the casing clearance is 2.5 mm instead of 1 mm, still narrower
+    # than the narrowest grain (2.8 mm at 0.85 x), so that a grain the brush has let through
+    # standing out by up to 2.5 mm passes under the casing's leading corner (the throat wall's
+    # foot) instead of being locked there. Every run with the 1 mm casing stopped sooner or later
+    # on a grain locked at that corner (0.25-2.6 s), and one of three with 2 mm (2.0 s); a rigid
+    # brush locked a grain at the brush tip in every pocket tried, 4.2-4.8 x 8.2 mm
+    # (samples/README.md and BENCHMARKS.md).
+    "outer_cell_wheel_wheat.dxf": (make_outer_cell_wheel, {"cell_shape": "oblong",
+                                                           "cell_width": 4.4,
+                                                           "cell_depth": 8.2,
+                                                           "cell_corner": 0.5,
+                                                           "cell_fillet": 0.5,
+                                                           "brush_clearance": 0.3,
+                                                           "housing_clearance": 2.5}),
 }
 
 

@@ -158,7 +158,7 @@ def _advance_range(lo, hi, commit, PT, WL, WG, PR, TB, fpar, ipar, hist_dt, gx, 
     (pos, th, vel, om, frc, trq, shape, rb, isdisc, mass, inertia, inv_m, inv_i, mat, alive,
      minsemi, ids, aabb, pos_prev, xnew, pos_ref, fw, wpow, rm_reason) = PT
     wl_start, wl_w, wl_hist, wl_warm, wl_start2, wl_w2, wl_hist2, wl_warm2, wcode = WL
-    wall_kind, wall_params, wall_part, wall_mat, ginfo, gstart, gwall, wall_joint = WG
+    wall_kind, wall_params, wall_part, wall_mat, ginfo, gstart, gwall, wall_joint, wall_compliant = WG
     (part_motion, part_center, part_t, part_omega, part_vel, kphi, koff, ppose, pcs, pmoving,
      pose_ref) = PR
     kn, kt, zeta, mu, mur = TB
@@ -218,8 +218,8 @@ def _advance_range(lo, hi, commit, PT, WL, WG, PR, TB, fpar, ipar, hist_dt, gx, 
         nc, nfb, nfail, pw, bad, bad_i, bad_w = _wall_rows(
             lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, alive, minsemi,
             wl_start, wl_w, wl_hist, wl_warm, wcode, frc, trq, wall_kind, wall_params, wall_part,
-            wall_mat, wall_joint, part_center, ppose, pcs, pmoving, kn, kt, zeta, mu, mur, ipar[0], tol,
-            ipar[2], dt, hist_dt, has_roll, deep)
+            wall_mat, wall_joint, wall_compliant, part_center, ppose, pcs, pmoving, kn, kt, zeta, mu,
+            mur, ipar[0], tol, ipar[2], dt, hist_dt, has_roll, deep)
     out[0] = nc
     out[1] = nfb
     out[2] = nfail
@@ -336,7 +336,7 @@ def _rebuild(n, PT, NL, WL, WG, PR, skin, has_walls, counters):
      minsemi, ids, aabb, pos_prev, xnew, pos_ref, fw, wpow, rm_reason) = PT
     nb_start, nb_j, nb_hist, nb_warm, nb_start2, nb_j2, nb_hist2, nb_warm2, ef, ecode = NL
     wl_start, wl_w, wl_hist, wl_warm, wl_start2, wl_w2, wl_hist2, wl_warm2, wcode = WL
-    wall_kind, wall_params, wall_part, wall_mat, ginfo, gstart, gwall, wall_joint = WG
+    wall_kind, wall_params, wall_part, wall_mat, ginfo, gstart, gwall, wall_joint, wall_compliant = WG
     (part_motion, part_center, part_t, part_omega, part_vel, kphi, koff, ppose, pcs, pmoving,
      pose_ref) = PR
     cnt, need = _build_pairs(n, xnew, rb, alive, skin, nb_start, nb_j, nb_hist, nb_warm,
@@ -557,7 +557,14 @@ class _Setup:
         if W:
             joint, smooth = wall_joints(wall_kind, wall_params, wall_part)
             wall_joint = np.where(joint >= 0, 2 * joint + smooth, -1).astype(np.int64)
-        self.WG = (wall_kind, wall_params, wall_part, wmat, ginfo, gstart, gwall, wall_joint)
+        # compliant parts (brushes, flaps): their contacts skip the deep-overlap / tunnelling watchdogs
+        wc = m.wall_compliant
+        wall_compliant = (np.zeros(W, dtype=np.uint8) if wc is None
+                          else np.ascontiguousarray(wc, dtype=np.uint8))
+        if wall_compliant.shape != (W,):
+            raise SolverError(f"Model.wall_compliant: expected shape ({W},), got {wall_compliant.shape}")
+        self.WG = (wall_kind, wall_params, wall_part, wmat, ginfo, gstart, gwall, wall_joint,
+                   wall_compliant)
         self.ppose = np.zeros((P, 6))
         self.pcs = np.zeros((P, 2))
         self.pcs[:, 0] = 1.0

@@ -701,8 +701,8 @@ def _part_frame(x, y, thi, p, mov, part_center, ppose, pcs):
 @njit(cache=EXT_CACHE, fastmath=FASTMATH)
 def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, alive, minsemi,
                wstart, ww, whist, wwarm, wcode, frc, trq, wall_kind, wall_params, wall_part,
-               wall_mat, wall_joint, part_center, ppose, pcs, pmoving, kn, kt, zeta, mu, mur, law,
-               tol, max_iter, dt, hist_dt, has_roll, deep_frac):
+               wall_mat, wall_joint, wall_compliant, part_center, ppose, pcs, pmoving, kn, kt, zeta,
+               mu, mur, law, tol, max_iter, dt, hist_dt, has_roll, deep_frac):
     """Wall contact forces of live particles lo <= i < hi, ADDED to frc (n, 2) [N] and
     trq (n,) [N m] (each row owned by one thread: no race).
 
@@ -718,6 +718,8 @@ def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
     contact with the particle (its face carries the seed there) or a vertex contact at the same
     joint and a lower index, and of two face contacts whose full-curve chords both reach past the
     same smooth joint the shallower is dropped (both span the same overlap); then the forces.
+    wall_compliant (W,) uint8: 1 for a wall of a compliant part (brush, flap), whose overlap is
+    the bristles' deflection: its contacts never set CODE_DEEP or CODE_TUNNEL (same force law).
     Returns (contacts, fallbacks, failures, power of the parts on the particles W,
     bad_code (0, CODE_DEEP or CODE_TUNNEL), bad_i, bad_wall).
     """
@@ -990,7 +992,11 @@ def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
                 trq[i] += rolling_torque(mur[ma, mb], fn, rr, om[i] - wom, inertia[i], dt)
             pw += gx * wvx + gy * wvy
             nc += 1
-            if code == 5:
+            if wall_compliant[w] != 0:
+                # a compliant part: a deep overlap is a deflection, a crossing a seed let through
+                if code == 5:
+                    code = 1
+            elif code == 5:
                 if bad == 0:
                     bad = 5
                     bad_i = i

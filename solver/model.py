@@ -89,6 +89,10 @@ class Model:
         wall_params: (W, 8) float64, see the module docstring.
         wall_part: (W,) int64 part index.
         wall_material: (W,) int64 material index.
+        wall_compliant: (W,) uint8, 1 where the wall belongs to a compliant part (a brush or flap
+            whose surface yields: the overlap is the bristles' deflection, not interpenetration
+            of solids), so its contacts are exempt from the deep-overlap and tunnelling
+            watchdogs; the force law is the same. Optional: None (the default) gives all zeros.
 
     Parts (index p in [0, P)):
         part_motion: (P,) int64, one of MOTION_*.
@@ -172,6 +176,12 @@ class Model:
     material_names: tuple = ()
     part_names: tuple = ()
     sensor_names: tuple = ()
+    wall_compliant: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.wall_compliant is None:  # frozen: set the default through object.__setattr__
+            object.__setattr__(self, "wall_compliant",
+                               np.zeros(np.asarray(self.wall_kind).shape[0], dtype=np.uint8))
 
     @property
     def n_particles(self) -> int:

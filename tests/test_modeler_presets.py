@@ -11,7 +11,7 @@ from modeler import SceneError
 from modeler.materials import (PRESET_DIR, auto_kn, elastic_kn, load_preset, preset_names)
 
 SEEDS = ("maize", "soybean", "wheat")
-WALLS = ("pmma", "rubber", "steel")
+WALLS = ("brush", "pmma", "rubber", "steel")
 
 
 def test_the_presets_the_brief_asks_for():

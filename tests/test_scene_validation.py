@@ -100,7 +100,7 @@ def test_undefined_material(tmp_path):
                 'layers = ["HOUSING", "hopper", "BAFFLE"]\nmaterial = "stel"')
     msg = error_of(tmp_path, text)
     assert 'parts.housing.material: undefined material "stel"; did you mean "steel"?' in msg
-    assert "presets: maize, pmma, rubber, soybean, steel, wheat" in msg
+    assert "presets: brush, maize, pmma, rubber, soybean, steel, wheat" in msg
 
 
 def test_undefined_seed_kind_in_feed(tmp_path):
