@@ -107,7 +107,8 @@ from solver.sensors import EV_COLS, _end_of_step
 from solver.shapes import _aabb_half_cs
 from solver.walls import wall_joints
 from solver.state import (COUNTER_NAMES, N_COUNTERS, STATUS_ALIVE, STATUS_LEFT_DOMAIN,
-                          STATUS_REMOVED_SENSOR, STATUS_UNBORN, Frame, Lists, Live, Result)
+                          STATUS_REMOVED_SENSOR, STATUS_UNBORN, WARM_SIZE, Frame, Lists, Live,
+                          Result)
 from solver.timestep import area_law_stiffness, check_dt, hertz_stiffness
 
 __all__ = [
@@ -677,12 +678,13 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
     pose_ref = np.zeros((P, 5))
     pose_ref[:, 3] = 1.0
 
+    warm_w = 1 if setup.discs_only else WARM_SIZE  # disc pairs keep only c_n in their warm row
     if resume is not None:
         st = resume
         step = int(st["step"])
         status = np.asarray(st["status"]).astype(np.int8).copy()
         live = Live.from_state(setup.props, st)
-        lists = Lists.from_state(st)
+        lists = Lists.from_state(st, warm_w)
         last = {k: np.asarray(st["last_" + k]).copy() for k in ("pos", "theta", "vel", "omega")}
         pose_ref[:] = st["pose_ref"]
         counters[:] = st["counters"]
@@ -700,7 +702,7 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
         empty = np.zeros(0, dtype=np.int64)
         live = Live(None, setup.props, empty, np.zeros((0, 2)), np.zeros(0), np.zeros((0, 2)),
                     np.zeros(0), np.zeros((0, 2)), np.zeros(0), np.zeros((0, 2)))
-        lists = Lists(0, 64, 64)
+        lists = Lists(0, 64, 64, warm_w)
         energy = {"ke_in": 0.0, "pe_in": 0.0, "pe_out": 0.0}
         regrowths = 0
         init = True

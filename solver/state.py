@@ -10,7 +10,7 @@ Glossary (shared by every solver module; see also `solver/model.py`):
     n_hat    unit contact normal from i to j (or to the wall);  delta overlap [m]
     hist     tangential spring [m] per list entry (and, for walls, the side of the wall)
     warm     narrow-phase warm-start data per list entry (`warm[2] == 0`: cold): pairs
-             (`solver.contact.WARM_SIZE`,), walls (4,)
+             (`solver.contact.WARM_SIZE`,) (a scene of only discs: (1,), the cached c_n), walls (4,)
     status   (N,) int8 STATUS_*: unborn, alive, removed at a sensor, left the domain
 
 `Live` holds every per-particle array the kernels touch, `Lists` the pair and wall lists with
@@ -154,10 +154,16 @@ class Live:
 
 
 class Lists:
-    """Pair and wall neighbour lists (CSR) with their history and scratch buffers."""
+    """Pair and wall neighbour lists (CSR) with their history and scratch buffers.
 
-    def __init__(self, n: int, pair_cap: int, wall_cap: int):
+    ``warm_size``: columns of the pair warm-start rows, ``solver.contact.WARM_SIZE`` (10), or 1 for
+    a scene of only discs, whose pairs keep just the cached dashpot coefficient there (a tenth of
+    the memory streamed per step by the pair loop).
+    """
+
+    def __init__(self, n: int, pair_cap: int, wall_cap: int, warm_size: int = WARM_SIZE):
         self.n = n
+        self.warm_size = int(warm_size)
         self.nb_start = np.zeros(n + 1, dtype=np.int64)
         self.wl_start = np.zeros(n + 1, dtype=np.int64)
         self._alloc_pairs(pair_cap)
@@ -167,10 +173,10 @@ class Lists:
         cap = max(int(cap), 16)
         self.nb_j = np.zeros(cap, dtype=np.int64)
         self.nb_hist = np.zeros((cap, 2))
-        self.nb_warm = np.zeros((cap, WARM_SIZE))
+        self.nb_warm = np.zeros((cap, self.warm_size))
         self.nb_j2 = np.zeros(cap, dtype=np.int64)
         self.nb_hist2 = np.zeros((cap, 2))
-        self.nb_warm2 = np.zeros((cap, WARM_SIZE))
+        self.nb_warm2 = np.zeros((cap, self.warm_size))
         self.nb_start2 = np.zeros(self.n + 1, dtype=np.int64)
         self.ef = np.zeros((cap, 5))
         self.ecode = np.zeros(cap, dtype=np.int8)
@@ -219,7 +225,7 @@ class Lists:
         particles (no entries); entry order and history are preserved."""
         n_old = self.n
         newidx = np.cumsum(keep) - 1
-        out = Lists(n_new_total, self.pair_cap, self.wall_cap)
+        out = Lists(n_new_total, self.pair_cap, self.wall_cap, self.warm_size)
         # pairs
         cnt = np.diff(self.nb_start)
         rows = np.repeat(np.arange(n_old), cnt)
@@ -257,17 +263,17 @@ class Lists:
         }
 
     @classmethod
-    def from_state(cls, state) -> "Lists":
+    def from_state(cls, state, warm_size: int = WARM_SIZE) -> "Lists":
         n = int(np.asarray(state["nb_start"]).shape[0]) - 1
-        out = cls(n, int(state["pair_cap"]), int(state["wall_cap"]))
+        out = cls(n, int(state["pair_cap"]), int(state["wall_cap"]), warm_size)
         up = int(np.asarray(state["nb_start"])[-1])
         uw = int(np.asarray(state["wl_start"])[-1])
         out.nb_start[:] = state["nb_start"]
         out.nb_j[:up] = state["nb_j"]
         out.nb_hist[:up] = state["nb_hist"]
         w = np.asarray(state["nb_warm"])
-        if w.ndim == 2 and w.shape[1] == WARM_SIZE:
-            out.nb_warm[:up] = w  # else a checkpoint of an older layout: resume cold (flags 0)
+        if w.ndim == 2 and w.shape[1] == out.warm_size:
+            out.nb_warm[:up] = w  # else a checkpoint of another layout: resume cold (flags 0)
         out.wl_start[:] = state["wl_start"]
         out.wl_w[:uw] = state["wl_w"]
         out.wl_hist[:uw] = state["wl_hist"]
