@@ -42,7 +42,7 @@ Methods (``METHODS``, ids in ``METHOD_IDS``):
   kept in i's local frame so that they ride along with i, are polished by a plain 2x2 Newton on
   (F_i, F_j) = 0 in world coordinates (no chart, so no ``pow`` for integer n), accepted only if both
   converge within ``WARM_ITERS`` with their crossing directions (grad F_i × grad F_j < 0 at A, > 0 at
-  B); C and D by Halley along the new bisector from the last step's distances. Anything else goes
+  B); C and D by Newton along the new bisector from the last step's distances. Anything else goes
   cold, uncounted (it is not a fallback: the cold path is the method). A pair found apart keeps its
   separating axis and tests it first at the next call (two support values); it is a certificate, so
   a stale axis can only fail, never give a wrong "apart".
@@ -900,23 +900,23 @@ def _newton_cross(px, py, xi, yi, ci, si, iAi, iBi, n1i, n2i, xj, yj, cj, sj, iA
 
 @njit(cache=CACHE, fastmath=FASTMATH)
 def _ray_newton(mx, my, ux, uy, xc, yc, c, s, iA, iB, n1, n2, s0, tol, scale):
-    """Warm ``_ray_root``: Halley's method (Newton where Halley's denominator is small) on
-    f(s) = F(m + s u) from the last step's s0, no bracket and no test of m first. Accepted as
-    ``_ray_root`` accepts (|f| <= tol or a step below ``_ray_small``, applied as a free polish) with
-    s > 0 (m inside); anything else fails, and the caller goes cold. iA, iB: reciprocal semi-axes
-    [1/m]. Returns (s, ok)."""
+    """Warm ``_ray_root``: plain Newton on f(s) = F(m + s u) from the last step's s0, no bracket and
+    no test of m first (from a start this close Halley's extra terms cost more than they save:
+    measured, 178 against 168 ns per warm engine contact). Accepted at |f| <= tol with a free
+    polish, or a step below ``1e-2 sqrt(tol) scale`` (remaining error ~step²), with s > 0 (m
+    inside); anything else fails, and the caller goes cold. iA, iB: reciprocal semi-axes [1/m].
+    Returns (s, ok)."""
     x = s0
-    small_n, small_h = _ray_small(tol, scale)
-    lux = c * ux + s * uy
-    luy = -s * ux + c * uy
+    small = 1e-2 * math.sqrt(tol) * scale
     for _ in range(WARM_ITERS):
         lx, ly = _to_local(mx + x * ux, my + x * uy, xc, yc, c, s)
-        F, df, d2 = _dir_derivs_inv(lx, ly, lux, luy, iA, iB, n1, n2)
+        F, gx, gy = _grad_local_inv(lx, ly, iA, iB, n1, n2)
+        df = gx * (c * ux + s * uy) + gy * (-s * ux + c * uy)
         if not (df > 0.0):
             return x, False
-        step, cubic = _halley_step(F, df, d2)
+        step = F / df
         x -= step
-        if abs(F) <= tol or abs(step) <= (small_h if cubic else small_n):
+        if abs(F) <= tol or abs(step) <= small:
             return x, x > 0.0
         if abs(x - s0) > 0.25 * scale:
             return x, False
