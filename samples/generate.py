@@ -905,6 +905,34 @@ SAMPLES = {
                                                            "cell_fillet": 0.5,
                                                            "brush_clearance": 0.3,
                                                            "housing_clearance": 2.5}),
+    # variant b (Ø 140 mm) with the maize pockets of outer_cell_wheel_maize.dxf: the same 16
+    # oblong pockets 8.6 x 12.5 mm with 1 mm corners and the same 30 mm outlet, only the wheel is
+    # larger. 16 pockets, as outer_cell_wheel_b keeps the 16 of outer_cell_wheel_a, so that at
+    # equal rpm the theoretical spacing is the same and only the rim speed (0.22 m/s at 30 r/min)
+    # and the pocket pitch (27.5 mm) differ: the paper's fig-12 comparison of wheel diameters. The
+    # 30 mm outlet still gives a kernel 136 ms to drop clear of its pocket (a 12 mm fall takes
+    # 50 ms) before the outlet's far edge arrives.
+    "outer_cell_wheel_b_maize.dxf": (make_outer_cell_wheel, {"wheel_diameter": 140.0,
+                                                             "cell_shape": "oblong",
+                                                             "cell_width": 8.6,
+                                                             "cell_depth": 12.5,
+                                                             "cell_corner": 1.0,
+                                                             "outlet_width": 30.0}),
+    # variant b (Ø 140 mm) with the wheat pockets, brush tip and casing clearance of
+    # outer_cell_wheel_wheat.dxf (for a compliant brush, samples/outer_cell_b_wheat.toml): 16
+    # oblong pockets 4.4 x 8.2 mm with 0.5 mm corners and fillets, brush tip 0.3 mm above the rim,
+    # casing clearance 2.5 mm (below the narrowest grain, 2.8 mm). 16 pockets as on
+    # outer_cell_wheel_b, for the same reason as the maize variant above. Its scene sets the
+    # wheat-brush kn to 200 N/m (with 93.7 N/m its seed 1 locked a grain lying flat on the rim at
+    # the casing's leading corner, t = 0.34 s); that corner still stops some random seeds (seed 3).
+    "outer_cell_wheel_b_wheat.dxf": (make_outer_cell_wheel, {"wheel_diameter": 140.0,
+                                                             "cell_shape": "oblong",
+                                                             "cell_width": 4.4,
+                                                             "cell_depth": 8.2,
+                                                             "cell_corner": 0.5,
+                                                             "cell_fillet": 0.5,
+                                                             "brush_clearance": 0.3,
+                                                             "housing_clearance": 2.5}),
 }
 
 

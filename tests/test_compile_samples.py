@@ -32,6 +32,8 @@ SCENES = {
     "outer_cell_b_soybean.toml": ("outer_cell_wheel", 500),
     "outer_cell_maize.toml": ("outer_cell_wheel", 250),
     "outer_cell_wheat.toml": ("outer_cell_wheel", 500),
+    "outer_cell_b_maize.toml": ("outer_cell_wheel", 250),
+    "outer_cell_b_wheat.toml": ("outer_cell_wheel", 500),
 }
 
 
