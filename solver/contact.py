@@ -640,8 +640,8 @@ def _descend(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, 
     nw = _descent_newton(f, df, d2, deg, dirn)
     tn = a + (nw if nw != 0.0 else dirn * step)
     for _ in range(SEED_ITERS):
-        fn, dfn, d2n, _, _, _, _, _, _, degn = _cross_eval2(tn, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
-                                                            xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+        fn, dfn, d2n, wxn, wyn, _, _, _, _, degn = _cross_eval2(tn, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i,
+                                                                k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
         if fn < 0.0:
             return tn, fn, dfn, d2n, 1, 0.0, 0.0
         if dirn * dfn > 0.0:
@@ -656,6 +656,15 @@ def _descend(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, 
         # predicts the minimiser, at least 1x and at most 4x the last step; <= 0.5
         last = tn - a
         nxt = _descent_newton(fn, dfn, d2n, degn, dirn)
+        if (nxt != 0.0 and abs(nxt) <= 1e-5) or dfn == 0.0:
+            # Newton from one side has closed on the minimiser without crossing it (so no bracket),
+            # or landed on it (f' = 0 exactly), and f >= 0 there: j's normal at i's deepest point
+            # is the separating axis, if any
+            sep, ux, uy = _axis_separates(wxn, wyn, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj,
+                                          Aj, Bj, n1j, n2j)
+            if sep:
+                return tn, fn, dfn, d2n, 0, ux, uy
+            nxt = 0.0
         if nxt == 0.0:
             den = dfn - dfa
             grow = 2.0

@@ -186,3 +186,37 @@ def test_bench_pairs_need_no_fallback():
     ref = contact_batch(pi, si, pj, sj, tol=1e-14)
     assert (ref.code == 1).all()
     assert np.allclose(nofb.overlap, ref.overlap, rtol=1e-6, atol=0.0)
+
+
+def test_bench_pairs_need_no_fallback_cold_and_apart():
+    """The cold path on 20 000 bench pairs and on the same pairs moved just apart finds every
+    answer itself: each overlap's seed inside j (no MTD fallback), and for every near miss a
+    separating axis (status 0), never "not found" (status 3, which costs an MTD solve). Two
+    pairs of the first set once lost their seed to a Newton descent that ping-ponged in its
+    bracket, and one near miss (gap 2 % of the size) to a descent that landed exactly on the
+    minimiser (f' = 0), where no bracket forms."""
+    import math
+
+    from seedsim.bench_contact import make_pairs
+    from solver.contact import _intersection_seed, _kk
+
+    pi, si, pj, sj, frac = make_pairs(20000, seed=0)
+    nofb = contact_batch(pi, si, pj, sj, tol=1e-10, fallback=False)
+    assert (nofb.code == 1).all()
+    rng = np.random.default_rng(1)
+    size = np.minimum(si[:, 1], sj[:, 1])
+    d = pj[:, :2] - pi[:, :2]
+    dist = np.hypot(d[:, 0], d[:, 1])
+    gap = 10.0 ** rng.uniform(-3.0, math.log10(3e-2), len(pi)) * size
+    pa = pj.copy()
+    pa[:, :2] = pi[:, :2] + ((dist + frac * size + gap) / dist)[:, None] * d
+    status = []
+    for k in range(1500):
+        (xi, yi, ti), (Ai, Bi, n1i, n2i) = pi[k], si[k]
+        (xj, yj, tj), (Aj, Bj, n1j, n2j) = pa[k], sj[k]
+        k1, k2 = _kk(n1i, n2i)
+        r = _intersection_seed(math.atan2(yj - yi, xj - xi), True, xi, yi, math.cos(ti), math.sin(ti),
+                               Ai, Bi, n1i, n2i, k1, k2, xj, yj, math.cos(tj), math.sin(tj), Aj, Bj,
+                               n1j, n2j)
+        status.append(r[4])
+    assert set(status) == {0}
