@@ -115,6 +115,7 @@ from solver.shapes import (
     _aabb_half_cs,
     _dir_derivs_inv,
     _grad_local,
+    _powabs_d2,
     _grad_local_inv,
     _pow_pos,
     _powabs,
@@ -359,38 +360,12 @@ def _cross_eval2(tau, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj
     ay = -sj * wddx + cj * wddy
     iA = 1.0 / Aj
     iB = 1.0 / Bj
-    u = px * iA
-    v = py * iB
-    if n1j == 2.0:
-        fu = u * u
-        gu = 2.0 * u * iA
-        hu = 2.0 * iA * iA
-    else:
-        au = abs(u)
-        if au == 0.0:
-            fu = 0.0
-            gu = 0.0
-            hu = 0.0 if n1j > 2.0 else math.inf
-        else:
-            p = _pow_pos(au, n1j - 1.0)
-            fu = p * au
-            gu = n1j * p * iA if u > 0.0 else -n1j * p * iA
-            hu = n1j * (n1j - 1.0) * (p / au) * iA * iA
-    if n2j == 2.0:
-        fv = v * v
-        gv = 2.0 * v * iB
-        hv = 2.0 * iB * iB
-    else:
-        av = abs(v)
-        if av == 0.0:
-            fv = 0.0
-            gv = 0.0
-            hv = 0.0 if n2j > 2.0 else math.inf
-        else:
-            p = _pow_pos(av, n2j - 1.0)
-            fv = p * av
-            gv = n2j * p * iB if v > 0.0 else -n2j * p * iB
-            hv = n2j * (n2j - 1.0) * (p / av) * iB * iB
+    fu, gu, hu = _powabs_d2(px * iA, n1j)  # derivatives in u = x / A: scaled by 1/A below
+    fv, gv, hv = _powabs_d2(py * iB, n2j)
+    gu *= iA
+    gv *= iB
+    hu *= iA * iA
+    hv *= iB * iB
     df = gu * tx + gv * ty
     d2f = hu * tx * tx + hv * ty * ty + gu * ax + gv * ay
     tot = fu + fv

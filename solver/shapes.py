@@ -187,46 +187,28 @@ def _grad_local(lx, ly, A, B, n1, n2):
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
+def _powabs_d2(u, n):
+    """|u|^n and its first and second derivatives in u, from one ``pow`` (``_pow_pos``): the
+    second is n (n - 1) |u|^(n-1) / |u|, 0 at u = 0 for n > 2, 2 for n = 2, infinite for n < 2."""
+    if n == 2.0:
+        return u * u, 2.0 * u, 2.0
+    au = abs(u)
+    if au == 0.0:
+        return 0.0, 0.0, (0.0 if n > 2.0 else math.inf)
+    p = _pow_pos(au, n - 1.0)
+    return p * au, (n * p if u > 0.0 else -n * p), n * (n - 1.0) * (p / au)
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
 def _dir_derivs_inv(lx, ly, dx, dy, iA, iB, n1, n2):
     """F at a local point and its first and second derivatives along the local direction (dx, dy):
-    (F, dF/ds, d2F/ds2), from the same one ``pow`` per term as ``_grad_local_inv`` (the second
-    derivative of |u|^n is n (n - 1) |u|^(n-1) / |u|; infinite at u = 0 for n < 2). For Halley's
-    method along a ray."""
-    u = lx * iA
-    v = ly * iB
+    (F, dF/ds, d2F/ds2), from the same one ``pow`` per term as ``_grad_local_inv``
+    (``_powabs_d2``). For Halley's method along a ray."""
     du = dx * iA
     dv = dy * iB
-    if n1 == 2.0:
-        fu = u * u
-        g1 = 2.0 * u * du
-        h1 = 2.0 * du * du
-    else:
-        au = abs(u)
-        if au == 0.0:
-            fu = 0.0
-            g1 = 0.0
-            h1 = 0.0 if (n1 > 2.0 or du == 0.0) else math.inf
-        else:
-            p = _pow_pos(au, n1 - 1.0)
-            fu = p * au
-            g1 = n1 * p * du if u > 0.0 else -n1 * p * du
-            h1 = n1 * (n1 - 1.0) * (p / au) * du * du
-    if n2 == 2.0:
-        fv = v * v
-        g2 = 2.0 * v * dv
-        h2 = 2.0 * dv * dv
-    else:
-        av = abs(v)
-        if av == 0.0:
-            fv = 0.0
-            g2 = 0.0
-            h2 = 0.0 if (n2 > 2.0 or dv == 0.0) else math.inf
-        else:
-            p = _pow_pos(av, n2 - 1.0)
-            fv = p * av
-            g2 = n2 * p * dv if v > 0.0 else -n2 * p * dv
-            h2 = n2 * (n2 - 1.0) * (p / av) * dv * dv
-    return fu + fv - 1.0, g1 + g2, h1 + h2
+    fu, g1, h1 = _powabs_d2(lx * iA, n1)
+    fv, g2, h2 = _powabs_d2(ly * iB, n2)
+    return fu + fv - 1.0, g1 * du + g2 * dv, h1 * du * du + h2 * dv * dv
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
