@@ -238,32 +238,33 @@ def _chart(tau, A, B, n1, n2, k1, k2):
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
+def _chart_g2(t, m, n):
+    """g(t) = (1 - t^m)^(1/n) and its first two derivatives, from one ``pow``:
+    g' = -(m/n) g w / (t (1 - w)), g'' = (g'/t) ((m - 1) + (1 - 1/n) m w / (1 - w)), w = t^m."""
+    w = _powabs(t, m)
+    om = 1.0 - w
+    g = math.sqrt(om) if n == 2.0 else _pow_pos(om, 1.0 / n)
+    d = 0.0
+    dd = 0.0
+    if t > 0.0:
+        d = -g / om * (m / n) * (w / t)
+        dd = d / t * ((m - 1.0) + (1.0 - 1.0 / n) * m * w / om)
+    return g, d, dd
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
 def _chart_q0_2(r, A, B, n1, n2, k1, k2):
-    """``_chart_q0`` plus the second derivative (d2x/dr2, d2y/dr2), from the same ``pow``: with
-    g = (1 - eta^n2)^(1/n1), g'' = (g'/eta) ((n2 - 1) + (1 - 1/n1) n2 w / (1 - w)), w = eta^n2."""
+    """``_chart_q0`` plus the second derivative (d2x/dr2, d2y/dr2), from the same ``pow``
+    (``_chart_g2``; the two halves of the quadrant swap the axes)."""
     if r <= 0.5:
         eta = 2.0 * r * k2
-        w = _powabs(eta, n2)
-        om = 1.0 - w
-        g = math.sqrt(om) if n1 == 2.0 else _pow_pos(om, 1.0 / n1)
-        dxde = 0.0
-        ddxde = 0.0
-        if eta > 0.0:
-            dxde = -A * g / om * (n2 / n1) * (w / eta)
-            ddxde = dxde / eta * ((n2 - 1.0) + (1.0 - 1.0 / n1) * n2 * w / om)
+        g, d, dd = _chart_g2(eta, n2, n1)
         c = 2.0 * k2
-        return A * g, B * eta, dxde * c, B * c, ddxde * c * c, 0.0
+        return A * g, B * eta, A * d * c, B * c, A * dd * c * c, 0.0
     xi = 2.0 * (1.0 - r) * k1
-    w = _powabs(xi, n1)
-    om = 1.0 - w
-    g = math.sqrt(om) if n2 == 2.0 else _pow_pos(om, 1.0 / n2)
-    dydx = 0.0
-    ddydx = 0.0
-    if xi > 0.0:
-        dydx = -B * g / om * (n1 / n2) * (w / xi)
-        ddydx = dydx / xi * ((n1 - 1.0) + (1.0 - 1.0 / n2) * n1 * w / om)
+    g, d, dd = _chart_g2(xi, n1, n2)
     c = 2.0 * k1
-    return A * xi, B * g, -c * A, -c * dydx, 0.0, ddydx * c * c
+    return A * xi, B * g, -c * A, -c * B * d, 0.0, B * dd * c * c
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
