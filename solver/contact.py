@@ -197,24 +197,28 @@ class _CodedResult(ContactResult):
 
 # ------------------------------------------------------------------------------------- chart parameter
 @njit(cache=CACHE, fastmath=FASTMATH)
+def _chart_g(t, m, n, S):
+    """The chart's half-quadrant curve g(t) = (1 - t^m)^(1/n) from one ``pow``, and S g'(t) with
+    g' = -(m/n) g w / (t (1 - w)), w = t^m (0 at t = 0): (g, S g', w, 1 - w). The two halves of
+    the quadrant swap the axes (m, n) and the scale S (A or B)."""
+    w = _powabs(t, m)
+    om = 1.0 - w
+    g = math.sqrt(om) if n == 2.0 else _pow_pos(om, 1.0 / n)
+    d = 0.0
+    if t > 0.0:
+        d = -S * g / om * (m / n) * (w / t)
+    return g, d, w, om
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
 def _chart_q0(r, A, B, n1, n2, k1, k2):
     """First-quadrant chart point (x, y) and derivative (dx/dr, dy/dr), r in [0, 1]."""
     if r <= 0.5:
         eta = 2.0 * r * k2
-        w = _powabs(eta, n2)
-        om = 1.0 - w
-        g = math.sqrt(om) if n1 == 2.0 else _pow_pos(om, 1.0 / n1)
-        dxde = 0.0
-        if eta > 0.0:
-            dxde = -A * g / om * (n2 / n1) * (w / eta)
+        g, dxde, _, _ = _chart_g(eta, n2, n1, A)
         return A * g, B * eta, dxde * 2.0 * k2, 2.0 * B * k2
     xi = 2.0 * (1.0 - r) * k1
-    w = _powabs(xi, n1)
-    om = 1.0 - w
-    g = math.sqrt(om) if n2 == 2.0 else _pow_pos(om, 1.0 / n2)
-    dydx = 0.0
-    if xi > 0.0:
-        dydx = -B * g / om * (n1 / n2) * (w / xi)
+    g, dydx, _, _ = _chart_g(xi, n1, n2, B)
     return A * xi, B * g, -2.0 * k1 * A, -2.0 * k1 * dydx
 
 
@@ -238,33 +242,20 @@ def _chart(tau, A, B, n1, n2, k1, k2):
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
-def _chart_g2(t, m, n):
-    """g(t) = (1 - t^m)^(1/n) and its first two derivatives, from one ``pow``:
-    g' = -(m/n) g w / (t (1 - w)), g'' = (g'/t) ((m - 1) + (1 - 1/n) m w / (1 - w)), w = t^m."""
-    w = _powabs(t, m)
-    om = 1.0 - w
-    g = math.sqrt(om) if n == 2.0 else _pow_pos(om, 1.0 / n)
-    d = 0.0
-    dd = 0.0
-    if t > 0.0:
-        d = -g / om * (m / n) * (w / t)
-        dd = d / t * ((m - 1.0) + (1.0 - 1.0 / n) * m * w / om)
-    return g, d, dd
-
-
-@njit(cache=CACHE, fastmath=FASTMATH)
 def _chart_q0_2(r, A, B, n1, n2, k1, k2):
-    """``_chart_q0`` plus the second derivative (d2x/dr2, d2y/dr2), from the same ``pow``
-    (``_chart_g2``; the two halves of the quadrant swap the axes)."""
+    """``_chart_q0`` plus the second derivative (d2x/dr2, d2y/dr2), from the same ``pow``: with
+    the curve of ``_chart_g``, g'' = (g'/t) ((m - 1) + (1 - 1/n) m w / (1 - w))."""
     if r <= 0.5:
         eta = 2.0 * r * k2
-        g, d, dd = _chart_g2(eta, n2, n1)
+        g, d, w, om = _chart_g(eta, n2, n1, A)
+        dd = d / eta * ((n2 - 1.0) + (1.0 - 1.0 / n1) * n2 * w / om) if eta > 0.0 else 0.0
         c = 2.0 * k2
-        return A * g, B * eta, A * d * c, B * c, A * dd * c * c, 0.0
+        return A * g, B * eta, d * c, B * c, dd * c * c, 0.0
     xi = 2.0 * (1.0 - r) * k1
-    g, d, dd = _chart_g2(xi, n1, n2)
+    g, d, w, om = _chart_g(xi, n1, n2, B)
+    dd = d / xi * ((n1 - 1.0) + (1.0 - 1.0 / n2) * n1 * w / om) if xi > 0.0 else 0.0
     c = 2.0 * k1
-    return A * xi, B * g, -c * A, -c * B * d, 0.0, B * dd * c * c
+    return A * xi, B * g, -c * A, -c * d, 0.0, dd * c * c
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)

@@ -736,8 +736,9 @@ def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
             maxe = wstart[i + 1] - wstart[i]
     # per entry of the current particle: code, delta, n (part frame), point (part frame), vertex end
     # (-1 face / no contact, 0 first end, 1 last end), and for a face contact the wall ends its
-    # full-curve chord reaches past (-1 none, 0 first, 1 last, 2 both)
-    gs = np.empty((max(maxe, 1), 8))
+    # full-curve chord reaches past (-1 none, 0 first, 1 last, 2 both), then the seed's pose in the
+    # wall's part frame (cos, sin of the part angle, x, y, theta) for the force pass
+    gs = np.empty((max(maxe, 1), 13))
     for i in range(lo, hi):
         e0 = wstart[i]
         e1 = wstart[i + 1]
@@ -753,8 +754,6 @@ def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
             w = ww[e]
             p = wall_part[w]
             kind = wall_kind[w]
-            cx = part_center[p, 0]
-            cy = part_center[p, 1]
             mov = pmoving[p] != 0
             c, s, lx, ly, lth = _part_frame(x, y, th[i], p, mov, part_center, ppose, pcs)
             code = 1
@@ -839,6 +838,11 @@ def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
                 elif in1:
                     strad = 1.0
             gs[k, 7] = strad
+            gs[k, 8] = c
+            gs[k, 9] = s
+            gs[k, 10] = lx
+            gs[k, 11] = ly
+            gs[k, 12] = lth
         # the joint rule (wall_joint[w, end] = 2 * neighbour + smooth, or -1): drop a vertex contact
         # that a neighbour's face (or a lower-index neighbour's vertex at the same joint) covers, and
         # of two face contacts whose chords both reach past the same smooth joint the shallower
@@ -887,8 +891,12 @@ def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
             cx = part_center[p, 0]
             cy = part_center[p, 1]
             mov = pmoving[p] != 0
-            c, s, lx, ly, lth = _part_frame(x, y, th[i], p, mov, part_center, ppose, pcs)
             k = e - e0
+            c = gs[k, 8]
+            s = gs[k, 9]
+            lx = gs[k, 10]
+            ly = gs[k, 11]
+            lth = gs[k, 12]
             code = int(gs[k, 0])
             delta = gs[k, 1]
             nlx = gs[k, 2]
