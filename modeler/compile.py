@@ -346,7 +346,7 @@ def compile_scene(scene: Scene):
         gravity=np.array(run.gravity, dtype=np.float64),
         dt=float(dt), duration=float(run.duration), output_interval=float(run.output_interval),
         method=run.method, tol=float(run.tol), max_iter=int(run.max_iter), normal_law=normal_law,
-        threads=int(run.threads), seed=int(run.seed),
+        threads=int(run.threads), seed=int(run.seed), on_jam=str(run.on_jam),
         kind_names=kind_names, material_names=mat_names, part_names=tuple(spec.parts),
         sensor_names=sensor_names,
         wall_compliant=np.ascontiguousarray(np.array(

@@ -32,7 +32,9 @@ Tables (every key below is optional unless marked *required*):
 ``[domain]``        ``box = [xmin, ymin, xmax, ymax]`` [m] or ``margin`` [m] around the drawing (0.05).
 ``[run]``           ``duration`` *required* [s], ``dt`` ("auto" or s), ``dt_safety``,
                     ``output_interval`` [s], ``seed``, ``method``, ``tol``, ``max_iter``, ``threads``,
-                    ``normal_law`` ("linear" | "hertz" | "area"), ``gravity = [gx, gy]`` [m/s²].
+                    ``normal_law`` ("linear" | "hertz" | "area"), ``gravity = [gx, gy]`` [m/s²],
+                    ``on_jam`` ("stop" | "remove": a seed squeezed deeper than 20 % of its size
+                    between parts stops the run, or is taken out as jammed and logged).
 ``[report]``        ``forward_speed_kmh``, ``cells`` ("auto" or an integer), ``formats``
                     (subset of "mp4", "gif"), ``wheel`` (the part whose rpm and cells the report uses;
                     default: the only rotating part), ``sensor`` (the sensor whose events the report
@@ -441,6 +443,10 @@ class RunSpec(Spec):
     threads: int_ranged(0) = 1
     normal_law: Literal["linear", "hertz", "area"] = "linear"
     gravity: vec(2, "numbers [gx, gy] (m/s^2)") = (0.0, -9.81)
+    # "remove": a seed caught between a moving part and the casing (a deep overlap or a seed pushed
+    # through a wall) is taken out as jammed, as a real meter crushes or cuts it, and logged in
+    # run.json "jams"; "stop": the run fails there (solver.model.Model.on_jam)
+    on_jam: Literal["stop", "remove"] = "stop"
 
 
 class ReportSpec(Spec):

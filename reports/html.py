@@ -324,6 +324,20 @@ def write_report(
         parts.append(_section("statistics", "Seeding uniformity", msg))
         parts.append(_section("cells", "Seeds per cell", msg))
         parts.append(_section("plots", "Plots", '<p class="note">no statistics, no plots</p>'))
+    jams = run.meta.get("jams") or []
+    if jams:
+        rows = "".join(
+            f'<tr><td class="num">{fmt(j.get("seed"))}</td><td class="num">{fmt(j.get("t"), 4)}</td>'
+            f'<td class="num">{fmt(1e3 * j.get("x", float("nan")), 2)}</td>'
+            f'<td class="num">{fmt(1e3 * j.get("y", float("nan")), 2)}</td>'
+            f'<td>{esc(j.get("message", ""))}</td></tr>' for j in jams)
+        parts.append(_section(
+            "jams", f"Jammed seeds ({len(jams)})",
+            '<p class="note">Seeds squeezed between parts deeper than the watchdog allows, taken out '
+            'of the run (on_jam = "remove"): in a real meter these are crushed or cut, and the '
+            'place shows where the drawing pinches them.</p>'
+            f"<table><tr><th>seed</th><th>t [s]</th><th>x [mm]</th><th>y [mm]</th><th>what</th></tr>"
+            f"{rows}</table>"))
     parts.append(_section("counters", "Run counters", _counters(run)))
     path = out / REPORT_HTML
     tmp = out / (REPORT_HTML + ".tmp")

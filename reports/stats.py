@@ -508,5 +508,13 @@ def write_stats(run_dir, *, standard: str | None = None, sensor=None) -> dict:
         flow_window=cfg["flow_window"],
     )
     stats["run"] = {"path": str(Path(run.path)), "status": run.status, "message": run.message}
+    jams = run.meta.get("jams") or []
+    born = (run.meta.get("counters") or {}).get("born")
+    stats["jammed"] = {"count": len(jams),
+                       "percent_of_fed": (100.0 * len(jams) / born) if born else None}
+    if jams:
+        stats.setdefault("notes", []).append(
+            f"{len(jams)} seed(s) jammed between parts and were taken out (on_jam = \"remove\"; "
+            f"a real meter crushes or cuts them): see the jammed seeds in the report.")
     write_json_atomic(Path(run.path) / STATS_JSON, stats)
     return stats

@@ -52,14 +52,22 @@ def _versions() -> dict:
     return out
 
 
-def model_fingerprint(model) -> str:
-    """SHA-256 over the Model's arrays and scalars: a resumed run must use the very same model."""
+#: Model fields added after run directories were first written, oldest first, with the value that
+#: leaves the model as it was before (`model_fingerprints` lets older runs resume).
+_ADDED_FIELDS = (("wall_compliant", lambda v: not v.any()), ("on_jam", lambda v: v == "stop"))
+
+
+def model_fingerprint(model, omit=()) -> str:
+    """SHA-256 over the Model's arrays and scalars: a resumed run must use the very same model.
+    `omit`: field names left out (see `model_fingerprints`)."""
     import dataclasses
 
     import numpy as np
 
     h = hashlib.sha256()
     for f in dataclasses.fields(model):
+        if f.name in omit:
+            continue
         v = getattr(model, f.name)
         h.update(f.name.encode())
         if isinstance(v, np.ndarray):
@@ -69,6 +77,17 @@ def model_fingerprint(model) -> str:
         else:
             h.update(repr(v).encode())
     return h.hexdigest()
+
+
+def model_fingerprints(model) -> set:
+    """The fingerprints a run of `model` may carry: this one, and those written before each of
+    `_ADDED_FIELDS` existed, as long as the model leaves the newer fields at their old values."""
+    out = {model_fingerprint(model)}
+    for k in range(len(_ADDED_FIELDS)):
+        newer = _ADDED_FIELDS[k:]
+        if all(same(getattr(model, name)) for name, same in newer):
+            out.add(model_fingerprint(model, omit=tuple(name for name, _ in newer)))
+    return out
 
 
 def _default_out(scene_path: Path) -> Path:
@@ -218,7 +237,7 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
         scene_path = Path(meta["scene_file"])
         overrides = meta.get("overrides") or {}
         scene, model, info = _compile(scene_path, overrides)
-        if model_fingerprint(model) != meta.get("model_sha256"):
+        if meta.get("model_sha256") not in model_fingerprints(model):
             raise PipelineError(
                 f"{run_dir}: the scene or its drawing changed since the run started "
                 f"({scene_path}); resume needs the same model")
@@ -290,8 +309,10 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
     message = result.message
     if status == "finished" and max_steps is not None and result.t_end < model.duration - 0.5 * model.dt:
         message = message or f"stopped after --max-steps {max_steps} at t = {result.t_end:.6g} s"
+    jams = [dict(j) for j in getattr(result, "jams", ())]
     writer.finish(status, message, steps=int(result.steps), t_end=float(result.t_end),
-                  counters=dict(result.counters), timings=dict(result.timings), wall_s=wall)
+                  counters=dict(result.counters), timings=dict(result.timings), wall_s=wall,
+                  jams=jams)
     outcome = RunOutcome(status=status, message=message, run_dir=run_dir, steps=int(result.steps),
                          t_end=float(result.t_end), counters=dict(result.counters), wall_s=wall)
     if report and status in ("finished", "failed", "interrupted"):
@@ -301,6 +322,9 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
         outcome.run_dir = None
     elif not quiet:
         print(f"run directory: {run_dir}  ({status}; {result.steps} steps, {wall:.1f} s)")
+    if jams and not quiet:
+        print(f"{len(jams)} seed(s) jammed and taken out (run.json \"jams\"); first: "
+              f"{jams[0]['message']}")
     return outcome
 
 

@@ -24,6 +24,14 @@ the time and the likely cause; the last good frame has already been emitted):
   seeds (their kinetic energy at birth + the potential energy released since + the work done by
   the moving parts, floored at sum m |g| r_bound), checked at every chunk end.
 
+Jams (`Model.on_jam == "remove"`): a deep overlap or a tunnelling seed is then a seed caught
+between a moving part and the casing, as real meters crush or cut one. The kernel finishes that
+step (sensors and domain included) and returns; the driver takes the seed named by the watchdog
+out (status STATUS_JAMMED, compacted out like a sensor removal), logs it in `Result.jams` with
+the watchdog's message, clears the failure and goes on. Only the first jam of a step is taken
+(another one is seen at the next step). More than `JAM_LIMIT` of the seeds born (and more than
+`JAM_MIN`) jammed fails the run: that many points to a wrong stiffness or time step.
+
 Determinism: every step is the same function of the state whatever the chunking, births happen
 only at their birth step or on the retry grid, time is `step * dt`; so a run resumed from a
 frame's `state` reproduces the uninterrupted run bitwise (tested).
@@ -106,9 +114,9 @@ from solver.motion import _part_pose, prepare_motion
 from solver.sensors import EV_COLS, _end_of_step
 from solver.shapes import _aabb_half_cs
 from solver.walls import wall_joints
-from solver.state import (COUNTER_NAMES, N_COUNTERS, STATUS_ALIVE, STATUS_LEFT_DOMAIN,
-                          STATUS_REMOVED_SENSOR, STATUS_UNBORN, WARM_SIZE, Frame, Lists, Live,
-                          Result)
+from solver.state import (COUNTER_NAMES, N_COUNTERS, STATUS_ALIVE, STATUS_JAMMED,
+                          STATUS_LEFT_DOMAIN, STATUS_REMOVED_SENSOR, STATUS_UNBORN, WARM_SIZE, Frame,
+                          Lists, Live, Result)
 from solver.timestep import area_law_stiffness, check_dt, hertz_stiffness
 
 __all__ = [
@@ -120,6 +128,8 @@ __all__ = [
     "ENERGY_BLOWUP_FACTOR",
     "BIRTH_RETRY_STEPS",
     "MAX_CHUNK_STEPS",
+    "JAM_LIMIT",
+    "JAM_MIN",
 ]
 
 SKIN_FRACTION = 0.3          # Verlet skin = 0.3 x the largest bounding radius
@@ -128,6 +138,8 @@ ENERGY_BLOWUP_FACTOR = 100.0
 AABB_DTH = 0.05             # [rad] angle quantum of the per-seed reference box (see _advance_range)
 BIRTH_RETRY_STEPS = 100
 MAX_CHUNK_STEPS = 5000
+JAM_LIMIT = 0.1             # on_jam = "remove": fail when more than this fraction of the seeds born
+JAM_MIN = 5                 # ... and more than this many seeds have jammed
 
 FAIL_NAN = 1
 FAIL_DEEP_PAIR = 2
@@ -454,10 +466,12 @@ def _run_chunk(nsteps, step0, init, PT, NL, WL, WG, PR, TB, SN, fpar, ipar, coun
             dmax = _kick_predict_range(0, n, dt, pos, vel, om, frc, trq, inv_m, inv_i, alive,
                                        xnew, pos_ref, part_center, ppose, pcs, pose_ref, pmoving)
         counters[0] += 1
-        if not ok:
+        if not ok and (ipar[11] == 0 or counters[10] == FAIL_NAN):
             return k + 1
         if not _end_of_step(n, t0, dt, pos, th, vel, om, pos_prev, alive, ids, rm_reason, domain,
                             sensor_line, sensor_remove, has_sensors, events, counters):
+            return k + 1
+        if not ok:  # a jam, for the driver to take out (on_jam = "remove")
             return k + 1
         if has_sensors and counters[9] + n * S > ecap:
             return k + 1
@@ -506,6 +520,9 @@ class _Setup:
             raise SolverError(f"Model.material / wall_material: expected indices in [0, {M})")
         if m.normal_law not in (NORMAL_LINEAR, NORMAL_HERTZ, NORMAL_AREA):
             raise SolverError(f"Model.normal_law = {m.normal_law}: expected 0, 1 or 2")
+        if m.on_jam not in ("stop", "remove"):
+            raise SolverError(f'Model.on_jam = {m.on_jam!r}: expected "stop" or "remove"')
+        self.jam_remove = m.on_jam == "remove"
         self.model = m
         self.dt = float(m.dt)
         self.isdisc = ((shape[:, 0] == shape[:, 1]) & (shape[:, 2] == 2.0)
@@ -615,7 +632,7 @@ class _Setup:
         return np.array([
             int(m.normal_law), self.method_id, int(m.max_iter), int(self.discs_only),
             int(self.has_roll), int(bool(np.any(self.pmoving))), int(self.S > 0), int(self.W > 0),
-            int(par), int(nblk), int(has_shapes),
+            int(par), int(nblk), int(has_shapes), int(self.jam_remove),
         ], dtype=np.int64)
 
 
@@ -691,6 +708,7 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
         fstate[:] = st["fstate"]
         energy = {k: float(st["energy_" + k]) for k in ("ke_in", "pe_in", "pe_out")}
         regrowths = int(st["regrowths"])
+        jam_log = [list(map(float, r)) for r in np.asarray(st.get("jam_log", np.zeros((0, 7))))]
         init = False
     else:
         step = 0
@@ -705,6 +723,7 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
         lists = Lists(0, 64, 64, warm_w)
         energy = {"ke_in": 0.0, "pe_in": 0.0, "pe_out": 0.0}
         regrowths = 0
+        jam_log = []  # rows [seed, t, x, y, cause (FAIL_*), wall, other seed] of the seeds taken out
         init = True
     floor_e = float(np.sum(setup.props["mass"] * np.linalg.norm(g) * setup.props["rb"])) + 1e-12
     ecap0 = 1024
@@ -803,6 +822,7 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
         why = live.rm_reason[rm]
         status[gone[why == 1]] = STATUS_REMOVED_SENSOR
         status[gone[why == 2]] = STATUS_LEFT_DOMAIN
+        status[gone[why == 3]] = STATUS_JAMMED
         for k, arr in (("pos", live.pos), ("theta", live.theta), ("vel", live.vel), ("omega", live.omega)):
             last[k][gone] = arr[rm]
         energy["pe_out"] += float((-live.mass[rm] * (live.pos[rm] @ g)).sum())
@@ -812,7 +832,8 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
     def snapshot(live, lists):
         st = {"step": np.int64(step), "t": np.float64(step * setup.dt), "status": status.copy(),
               "pose_ref": pose_ref.copy(), "counters": counters.copy(), "fstate": fstate.copy(),
-              "regrowths": np.int64(regrowths)}
+              "regrowths": np.int64(regrowths),
+              "jam_log": np.array(jam_log, dtype=np.float64).reshape(-1, 7)}
         for k in last:
             st["last_" + k] = last[k].copy()
         for k, v in energy.items():
@@ -860,6 +881,34 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
             return (f"seed {oid}: its centre tunnelled through wall {int(counters[12])} at "
                     f"t = {t:.6g} s (dt too large or stiffness too low for these speeds)")
         return f"unknown failure code {code} at t = {t:.6g} s"
+
+    def take_jam(live) -> str:
+        """Take the seed the watchdog named out as jammed (on_jam = "remove"); clears the failure.
+        Returns "" or, past the jam limit, the run's failure message."""
+        code = int(counters[10])
+        i = int(counters[11])
+        other = -1
+        wall = -1
+        if code == FAIL_DEEP_PAIR:
+            j = int(counters[12])
+            other = int(live.ids[j]) if 0 <= j < live.n else -1
+        else:
+            wall = int(counters[12])
+        detail = fail_message(live).split(" (dt too large")[0]
+        counters[10:13] = 0
+        fstate[1] = 0.0
+        if not (0 <= i < live.n) or live.alive[i] == 0:  # gone through a sensor in that very step
+            return ""
+        live.alive[i] = 0
+        live.rm_reason[i] = 3
+        jam_log.append([float(live.ids[i]), step * setup.dt, float(live.pos[i, 0]),
+                        float(live.pos[i, 1]), float(code), float(wall), float(other)])
+        born = int(np.sum(status != STATUS_UNBORN))
+        if len(jam_log) > max(JAM_MIN, JAM_LIMIT * born):
+            return (f"{len(jam_log)} of the {born} seeds fed jammed (more than {JAM_LIMIT:.0%}): "
+                    f"the stiffness is likely too low or dt too large for these speeds, or a gap "
+                    f"of the drawing is narrower than a seed; the last: {detail}")
+        return ""
 
     t_loop = time.perf_counter()
     c_loop = time.process_time()
@@ -923,8 +972,15 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
             counters[13] = 0
             continue
         if counters[10] != 0:
-            result_status, message = "failed", fail_message(live)
-            break
+            if setup.jam_remove and counters[10] != FAIL_NAN:
+                message = take_jam(live)
+                if message:
+                    result_status = "failed"
+                    live, lists = compact(live, lists)
+                    break
+            else:
+                result_status, message = "failed", fail_message(live)
+                break
         live, lists = compact(live, lists)
         ke, pe, imax = _energy(live, g)
         budget = energy["ke_in"] + max(0.0, energy["pe_in"] - pe - energy["pe_out"]) + max(0.0, fstate[0])
@@ -947,7 +1003,28 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
     out_counters["overflow_regrowths"] = int(regrowths)
     return Result(result_status, message, step, step * setup.dt, out_counters,
                   {"compile_s": compile_s, "loop_s": loop_s, "loop_cpu_s": loop_cpu_s,
-                   "total_s": time.perf_counter() - t_start, "threads": threads})
+                   "total_s": time.perf_counter() - t_start, "threads": threads},
+                  tuple(_jam_dict(r, model) for r in jam_log))
+
+
+def _jam_dict(row, model) -> dict:
+    """One `Result.jams` entry from a jam-log row [seed, t, x, y, cause, wall, other]."""
+    seed, t, x, y, code, wall, other = row
+    cause = {FAIL_DEEP_PAIR: "seed", FAIL_DEEP_WALL: "wall", FAIL_TUNNEL: "tunnel"}.get(int(code), "?")
+    w = int(wall)
+    where = ""
+    if w >= 0:
+        p = int(np.asarray(model.wall_part)[w]) if w < model.n_walls else -1
+        names = tuple(model.part_names)
+        where = f" part {names[p]!r} (wall {w})" if 0 <= p < len(names) else f" wall {w}"
+    what = {"seed": f"pressed into seed {int(other)} deeper than {DEEP_OVERLAP_FRACTION:.0%} of "
+                    f"the smaller semi-axis",
+            "wall": f"pressed into{where} deeper than {DEEP_OVERLAP_FRACTION:.0%} of its smaller "
+                    f"semi-axis",
+            "tunnel": f"pushed through{where}"}.get(cause, "jammed")
+    msg = f"seed {int(seed)} jammed at t = {t:.6g} s at ({x * 1e3:.2f}, {y * 1e3:.2f}) mm: {what}"
+    return {"seed": int(seed), "t": float(t), "x": float(x), "y": float(y), "cause": cause,
+            "wall": w, "other": int(other), "message": msg}
 
 
 def _public(counters, status) -> dict:
@@ -956,4 +1033,5 @@ def _public(counters, status) -> dict:
     out["alive"] = int(np.sum(status == STATUS_ALIVE))
     out["removed_sensor"] = int(np.sum(status == STATUS_REMOVED_SENSOR))
     out["left_domain"] = int(np.sum(status == STATUS_LEFT_DOMAIN))
+    out["jammed"] = int(np.sum(status == STATUS_JAMMED))
     return out

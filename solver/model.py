@@ -124,6 +124,13 @@ class Model:
         max_iter: int, bound on every iterative contact solve.
         normal_law: int, one of NORMAL_*.
         threads: int, Numba threads (0: all).
+        on_jam: str, what a jam does: a seed overlapping a wall or another seed deeper than the
+            watchdog's fraction of its size, or whose centre crossed a wall it touched (a seed
+            caught between a moving part and the casing; in a real meter it is crushed or cut).
+            "stop" (default): the run fails with a message naming the seed; "remove": the seed is
+            taken out, counted as jammed (status STATUS_JAMMED) and logged in `Result.jams`, and
+            the run goes on (more than `solver.engine.JAM_LIMIT` of the seeds fed jammed still
+            fails it: that is a wrong stiffness or time step, not a jam).
         seed: int, random seed used to build this model (recorded, not used by the engine).
         kind_names: tuple of seed-kind names; material_names: tuple of material names;
         part_names: tuple of part names; sensor_names: tuple of sensor names.
@@ -171,6 +178,7 @@ class Model:
     max_iter: int = 50
     normal_law: int = NORMAL_LINEAR
     threads: int = 0
+    on_jam: str = "stop"
     seed: int = 0
     kind_names: tuple = ()
     material_names: tuple = ()

@@ -11,7 +11,8 @@ Glossary (shared by every solver module; see also `solver/model.py`):
     hist     tangential spring [m] per list entry (and, for walls, the side of the wall)
     warm     narrow-phase warm-start data per list entry (`warm[2] == 0`: cold): pairs
              (`solver.contact.WARM_SIZE`,) (a scene of only discs: (1,), the cached c_n), walls (4,)
-    status   (N,) int8 STATUS_*: unborn, alive, removed at a sensor, left the domain
+    status   (N,) int8 STATUS_*: unborn, alive, removed at a sensor, left the domain, taken out
+             jammed (`Model.on_jam == "remove"`)
 
 `Live` holds every per-particle array the kernels touch, `Lists` the pair and wall lists with
 their history (CSR: start (n + 1,), then per entry). `Frame` and `Result` are what
@@ -32,6 +33,7 @@ __all__ = [
     "STATUS_ALIVE",
     "STATUS_REMOVED_SENSOR",
     "STATUS_LEFT_DOMAIN",
+    "STATUS_JAMMED",
     "Frame",
     "Result",
     "Live",
@@ -43,6 +45,7 @@ STATUS_UNBORN = 0
 STATUS_ALIVE = 1
 STATUS_REMOVED_SENSOR = 2
 STATUS_LEFT_DOMAIN = 3
+STATUS_JAMMED = 4
 
 # layout of the kernels' int64 counters array
 COUNTER_NAMES = (
@@ -74,7 +77,10 @@ class Frame(NamedTuple):
 
 class Result(NamedTuple):
     """Outcome of `simulate`: status "finished" | "interrupted" | "failed", message, steps taken
-    (total, from t = 0), t_end [s], counters (dict of ints), timings (compile_s, loop_s)."""
+    (total, from t = 0), t_end [s], counters (dict of ints), timings (compile_s, loop_s), and
+    jams: the seeds taken out jammed (`Model.on_jam == "remove"`), in order, each a dict
+    ``{"seed", "t" [s], "x" [m], "y" [m], "cause": "wall" | "seed" | "tunnel", "wall", "other",
+    "message"}`` ("wall": wall index or -1; "other": the other seed's index or -1)."""
 
     status: str
     message: str
@@ -82,6 +88,7 @@ class Result(NamedTuple):
     t_end: float
     counters: dict
     timings: dict
+    jams: tuple = ()
 
 
 _LIVE_FIELDS = ("ids", "pos", "theta", "vel", "omega", "force", "torque", "pos_ref")
