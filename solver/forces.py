@@ -53,10 +53,16 @@ Normal laws (`normal_force`, id = `solver.model.NORMAL_*`):
   support point, the cap area by the same Gauss-Legendre sector integral as `_overlap_area`),
   L the cut chord on the line, n the line's normal, the force at the chord midpoint, and
   k_A = 3 k_n / (16 r_i delta_ref) (R* = r_i for a flat wall, `area_stiffness_wall`); exactly
-  -grad of U = k_A A^2 / 2 while both crossings lie on the segment. Where a crossing falls past
-  a segment end (a seed on a segment's end or a polyline corner), and against ARCS and ELLIPTIC
-  ARCS, the contact uses the LINEAR law on the wall overlap (not implemented for curves; the
-  switch at a segment end is not energy-consistent).
+  -grad of U = k_A A^2 / 2 while both crossings lie on the segment. Against a circular ARC the
+  same with A_ov the part of the particle beyond the circle (`_arc_cap`: the cap beyond the chord
+  AB of the wall contact's crossings, minus the circular segment on the concave side of a drum,
+  plus it on the convex side of a wheel; discs: the circles' lens), L = |AB|, the chord normal and
+  midpoint: exactly -grad U there too (the arc's normals integrate to L n, and the chord's
+  bisector passes through the circle's centre, so the torque at the midpoint is exact), with k_A
+  from `area_stiffness_arc` (R* = r_i on the convex side, r_i R / (R - r_i) inside a drum). Where
+  a crossing falls past a segment's or an arc's end (a seed on a wall end or a polyline corner),
+  at vertex contacts, and against ELLIPTIC ARCS, the contact uses the LINEAR law on the wall
+  overlap (the switch at an end is not energy-consistent).
 
 Tangential law (`tangential_force`): Cundall-Strack incremental spring with Coulomb limit.
 The spring u (2,) [m] is carried per contact; each step it is first rotated into the current
@@ -91,6 +97,8 @@ __all__ = [
     "area_stiffness",
     "area_normal",
     "area_stiffness_wall",
+    "area_stiffness_arc",
+    "AREA_CONCAVE_RSTAR_MAX",
     "disc_lens",
     "area_pair_force",
     "tangential_force",
@@ -170,6 +178,27 @@ def area_stiffness_wall(kn, ri, bi):
     """Area-law stiffness against a straight wall (R* = r_i): k_A = 3 k_n / (16 r_i delta_ref)
     [N/m^3], delta_ref = AREA_REF_FRACTION b_i."""
     return 3.0 * kn / (16.0 * ri * AREA_REF_FRACTION * bi)
+
+
+#: R* of a seed inside a circular wall is capped at this multiple of its equal-area radius r_i
+#: (a pocket bottom barely larger than the seed: R* = r_i R / (R - r_i) grows without bound)
+AREA_CONCAVE_RSTAR_MAX = 8.0
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def area_stiffness_arc(kn, ri, bi, R, concave):
+    """Area-law stiffness against a circular wall of radius R [m]: k_A = 3 k_n / (16 R* delta_ref)
+    [N/m^3]. On the convex side (a seed on a wheel) R* = r_i, the straight wall's value (the chord
+    at a depth is shorter there than on a flat wall, so its tangent stiffness stays below the flat
+    wall's, which the time step covers); on the concave side (inside a drum) R* = r_i R / (R - r_i),
+    at most AREA_CONCAVE_RSTAR_MAX r_i, so that a round seed's tangent stiffness at delta_ref is
+    2 k_n as against a flat wall (the longer chord is offset by the smaller k_A)."""
+    rs = ri
+    if concave:
+        cap = AREA_CONCAVE_RSTAR_MAX * ri
+        rs = cap if R * (AREA_CONCAVE_RSTAR_MAX - 1.0) <= AREA_CONCAVE_RSTAR_MAX * ri \
+            else ri * R / (R - ri)
+    return 3.0 * kn / (16.0 * rs * AREA_REF_FRACTION * bi)
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
@@ -416,6 +445,44 @@ def _halfplane_cap(x, y, th, A, B, n1, n2, ox, oy, nx, ny, tol, max_iter):
     area = _sector(ta - sh, tb - sh, A, B, n1, n2, k1, k2) \
         + 0.5 * ((x - mx) * (by - ay) - (y - my) * (bx - ax))
     return 1, area, math.hypot(bx - ax, by - ay), ax, ay, bx, by
+
+@njit(cache=EXT_CACHE, fastmath=FASTMATH)
+def _arc_cap(x, y, th, A, B, n1, n2, cx, cy, R, uA, uB, concave, tol, max_iter):
+    """The part of a posed superellipse beyond a circle (centre c, radius R [m]): outside it when
+    the seed is inside (concave side, a drum), inside it when the seed is outside (convex, a
+    wheel), given the circle's arc inside the seed, CCW from angle uA to uB [rad] (the wall
+    contact's crossings A, B).
+
+    Returns (code, area [m^2], chord |AB| [m]): code 1 ok, 0 / -1 as `_halfplane_cap` (then the
+    caller uses the linear law). The region is the seed's cap beyond the chord AB (Gauss-Legendre,
+    `_halfplane_cap`) minus (concave) or plus (convex) the circular segment between the chord and
+    the arc, R^2 (phi - sin phi) / 2 with phi = uB - uA. Its gradient is exact in the chord
+    geometry: dA/dx = |AB| n (the arc's normals integrate to the chord's), and the torque of that
+    force at the chord midpoint is exact because the chord's bisector passes through c."""
+    ax = cx + R * math.cos(uA)
+    ay = cy + R * math.sin(uA)
+    bx = cx + R * math.cos(uB)
+    by = cy + R * math.sin(uB)
+    ex = bx - ax
+    ey = by - ay
+    L = math.sqrt(ex * ex + ey * ey)
+    if not L > 0.0:
+        return 0, 0.0, 0.0
+    hx = ey / L
+    hy = -ex / L
+    if (x - ax) * hx + (y - ay) * hy > 0.0:  # the chord normal from the seed's centre to the line
+        hx = -hx
+        hy = -hy
+    hc, cap, cl, _, _, _, _ = _halfplane_cap(x, y, th, A, B, n1, n2, ax, ay, hx, hy, tol, max_iter)
+    if hc != 1:
+        return hc, 0.0, 0.0
+    phi = (uB - uA) % (2.0 * math.pi)
+    seg = 0.5 * R * R * (phi - math.sin(phi))
+    area = cap - seg if concave else cap + seg
+    if not area > 0.0:
+        return 0, 0.0, 0.0
+    return 1, area, L
+
 
 # per-entry result codes of the contact loops
 CODE_APART = 0
@@ -918,6 +985,8 @@ def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
             use_area = False
             ar = 0.0
             cl = 0.0
+            arc_R = 0.0
+            arc_concave = False
             if law == 2 and kind == 0:
                 # area law against the segment's line; used while both crossings lie on the span
                 sx0 = wall_params[w, 0]
@@ -948,6 +1017,39 @@ def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
                             nly = hy
                             plx = 0.5 * (cax + cbx)
                             ply = 0.5 * (cay + cby)
+            elif law == 2 and kind == 1 and gs[k, 6] < 0.0:
+                # area law against a circular arc, while both crossings lie on its span
+                acx = wall_params[w, 0]
+                acy = wall_params[w, 1]
+                aR = wall_params[w, 2]
+                ddx = lx - acx
+                ddy = ly - acy
+                dc = math.sqrt(ddx * ddx + ddy * ddy)
+                concave = dc < aR
+                if isdisc[i] != 0:
+                    r = rb[i]
+                    lens, chord = disc_lens(r, aR, dc)
+                    if chord > 0.0:
+                        xm = (dc * dc + aR * aR - r * r) / (2.0 * dc)  # chord midpoint from c
+                        beta = math.acos(min(1.0, max(-1.0, xm / aR)))
+                        alpha = math.atan2(ddy, ddx)
+                        a0 = wall_params[w, 3]
+                        span = wall_params[w, 4] - a0
+                        if ((alpha - beta - a0) % (2.0 * math.pi) <= span
+                                and (alpha + beta - a0) % (2.0 * math.pi) <= span):
+                            use_area = True
+                            ar = math.pi * r * r - lens if concave else lens
+                            cl = chord
+                            plx = acx + xm * ddx / dc
+                            ply = acy + xm * ddy / dc
+                elif gs[k, 7] < 0.0:
+                    hc, ar, cl = _arc_cap(lx, ly, lth, shape[i, 0], shape[i, 1], shape[i, 2],
+                                          shape[i, 3], acx, acy, aR, wwarm[e, 0], wwarm[e, 1],
+                                          concave, tol, max_iter)
+                    use_area = hc == 1
+                if use_area:
+                    arc_R = aR
+                    arc_concave = concave
             side = _wall_side(kind, wall_params[w], lx, ly)
             if side == 0.0:
                 whist[e, 2] = 0.0
@@ -977,12 +1079,14 @@ def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
             ma = mat[i]
             mb = wall_mat[w]
             if use_area:
-                ka = area_stiffness_wall(
-                    kn[ma, mb], equivalent_radius(shape[i, 0], shape[i, 1], shape[i, 2], shape[i, 3]),
-                    minsemi[i])
+                req = equivalent_radius(shape[i, 0], shape[i, 1], shape[i, 2], shape[i, 3])
+                if arc_R > 0.0:
+                    ka = area_stiffness_arc(kn[ma, mb], req, minsemi[i], arc_R, arc_concave)
+                else:
+                    ka = area_stiffness_wall(kn[ma, mb], req, minsemi[i])
                 fn, cn = area_normal(ar, cl, vn, ka, zeta[ma, mb], mass[i])
             else:
-                # NORMAL_AREA (2) at arcs, elliptic arcs and segment ends: the linear law
+                # NORMAL_AREA (2) at elliptic arcs, segment ends and arc ends: the linear law
                 fn, cn = normal_force(law, delta, vn, kn[ma, mb], zeta[ma, mb], mass[i])
             vtx = vrx - vn * nx
             vty = vry - vn * ny

@@ -135,7 +135,9 @@ def area_law_stiffness(shape, kn_max: float) -> float:
     For a pair (p, q) with b_p <= b_q, delta_ref = AREA_REF_FRACTION b_p and the chord is at most
     the cap chord c_p(delta_ref); 1 / R* <= 1 / r_p + 1 / r_min (r_min: the smallest equal-area
     radius of the shapes with b >= b_p), so S <= (4/3) 3 kn (1/r_p + 1/r_min) c_p^2 / (16 delta_ref): one cap
-    per distinct shape, not per pair. Walls (R* = r_p) are covered by the same bound.
+    per distinct shape, not per pair. Walls are covered by the same bound: flat and convex ones
+    (R* = r_p, and a chord no longer than on a flat wall), and concave arcs, whose longer chord
+    is offset by R* = r_p R / (R - r_p) (`solver.forces.area_stiffness_arc`).
 
     Args: shape: (N, 4) [A m, B m, n1, n2]; kn_max: stiffest linear-law kn of the scene [N/m].
     """

@@ -19,7 +19,7 @@ from shapely.geometry import Polygon
 
 from solver.contact import contact_batch, overlap_area_batch
 from solver.engine import simulate
-from solver.model import NORMAL_AREA, NORMAL_LINEAR, WALL_SEGMENT
+from solver.model import NORMAL_AREA, NORMAL_LINEAR, WALL_ARC, WALL_SEGMENT
 
 from test_engine_scenes import make_model, shape_props
 
@@ -168,6 +168,19 @@ def _wall_potential(law, f, shape, walls, kn):
             assert ok.all()
             e += 0.5 * kn * float((np.clip(overlap, 0.0, None) ** 2).sum())
             continue
+        if w[0] == WALL_ARC:  # full circles here: the part of the seed beyond the circle
+            c = np.array(w[1:3], dtype=float)
+            R = float(w[3])
+            for k in range(len(pose)):
+                seed = _poly(pose[k], shape[k])
+                inside = np.hypot(*(pose[k, :2] - c)) < R
+                a = _beyond_circle(seed, c, R, inside)
+                if a > 0:
+                    r = math.sqrt(float(area(shape[k][None, :])[0]) / math.pi)
+                    rs = r * R / (R - r) if inside else r
+                    ka = 3.0 * kn / (16.0 * rs * 0.1 * min(shape[k, 0], shape[k, 1]))
+                    e += 0.5 * ka * a * a
+            continue
         p0 = np.array(w[1:3], dtype=float)
         p1 = np.array(w[3:5], dtype=float)
         t = (p1 - p0) / np.hypot(*(p1 - p0))
@@ -181,6 +194,18 @@ def _wall_potential(law, f, shape, walls, kn):
                 ka = 3.0 * kn / (16.0 * r * 0.1 * min(shape[k, 0], shape[k, 1]))
                 e += 0.5 * ka * a * a
     return e
+
+
+def _circle(c, R, n=20000):
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    return Polygon(np.c_[c[0] + R * np.cos(t), c[1] + R * np.sin(t)])
+
+
+def _beyond_circle(seed, c, R, inside):
+    """Area [m^2] of the seed polygon outside the circle (seed centre inside: a drum) or inside it
+    (a wheel), by shapely."""
+    disc = _circle(c, R)
+    return seed.difference(disc).area if inside else seed.intersection(disc).area
 
 
 def _drift(law, pos, vel, shape, theta=None, omega=None, walls=(), dt=1e-6, duration=0.01,
@@ -324,3 +349,98 @@ def test_wall_cap_area_and_its_gradient(shape, pose):
     assert g[0] == pytest.approx(L * n[0], abs=1e-6 * L)
     assert g[1] == pytest.approx(L * n[1], rel=1e-6)
     assert g[2] == pytest.approx((mx - pose[0]) * L * n[1] - (0.0 - pose[1]) * L * n[0], rel=1e-5, abs=1e-9 * L)
+
+
+# ------------------------------------------------------------------------------ circular walls
+ARC_CASES = [  # (shape, pose, circle centre, R): inside a drum (concave) and on a wheel (convex)
+    ([0.004, 0.002, 2.0, 2.0], [0.0, -0.0102, 0.4], (0.0, 0.0), 0.012),
+    ([0.004, 0.002, 4.0, 4.0], [0.0012, -0.0104, -0.3], (0.0, 0.0), 0.012),
+    ([0.0045, 0.0015, 3.0, 2.5], [0.0, 0.0124, 1.3], (0.0, 0.0), 0.010),
+    ([0.004, 0.002, 4.0, 4.0], [0.003, 0.0115, 0.2], (0.0, 0.0), 0.010),
+]
+
+
+def _arc_area(pose, shape, c, R):
+    """(code, area, L, normal, point) of the engine's arc area law at a pose: the crossings from
+    the wall contact (cold), then `_arc_cap`."""
+    from solver.forces import _arc_cap
+    from solver.walls import _wall_contact
+
+    params = np.array([c[0], c[1], R, 0.0, 2.0 * np.pi, 0.0, 0.0, 0.0])
+    warm = np.zeros(4)
+    code, delta, nx, ny, px, py = _wall_contact(pose[0], pose[1], pose[2], *shape, WALL_ARC, params,
+                                                1e-14, 60, warm)
+    assert code == 1
+    inside = math.hypot(pose[0] - c[0], pose[1] - c[1]) < R
+    hc, a, L = _arc_cap(pose[0], pose[1], pose[2], *shape, c[0], c[1], R, warm[0], warm[1], inside,
+                        1e-14, 60)
+    return hc, a, L, np.array([nx, ny]), np.array([px, py])
+
+
+@pytest.mark.parametrize("k", range(len(ARC_CASES)))
+def test_arc_cap_area_and_its_gradient(k):
+    """Circular-wall area law: the part of the seed beyond the circle equals shapely's, and the
+    force the engine applies, L n at the chord midpoint, is dA/d(x, y, theta) by central
+    differences (the crossings recomputed at every pose)."""
+    shape, pose, c, R = ARC_CASES[k]
+    shape = np.array(shape)
+    pose = np.array(pose)
+    hc, a, L, n, m = _arc_area(pose, shape, c, R)
+    assert hc == 1 and a > 0
+    inside = math.hypot(pose[0] - c[0], pose[1] - c[1]) < R
+    assert a == pytest.approx(_beyond_circle(_poly(pose, shape), c, R, inside), rel=2e-4)
+    g = []
+    for q, h in ((0, 1e-8), (1, 1e-8), (2, 1e-6)):
+        pp, pm = pose.copy(), pose.copy()
+        pp[q] += h
+        pm[q] -= h
+        g.append((_arc_area(pp, shape, c, R)[1] - _arc_area(pm, shape, c, R)[1]) / (2 * h))
+    # moving the seed along n (towards the wall) adds area L per metre
+    assert np.allclose(g[:2], L * n, rtol=0, atol=2e-6 * L)
+    torque = (m[0] - pose[0]) * L * n[1] - (m[1] - pose[1]) * L * n[0]
+    assert g[2] == pytest.approx(torque, rel=1e-4, abs=1e-6 * L * max(shape[:2]))
+
+
+def test_undamped_seeds_in_a_drum_energy_both_laws():
+    """Three seeds (a disc, an ellipse, an n = 4 block) bouncing inside a circular drum
+    (R = 12 mm, one full-circle arc wall, concave side), e = 1, mu = 0, gravity on, 0.05 s. Under
+    NORMAL_AREA the drum uses the arc area law; energy = kinetic + m g y + contact potentials
+    (the drum's from shapely)."""
+    pos = [[-0.004, -0.004], [0.004, 0.0], [0.0, 0.0055]]
+    vel = [[0.3, -0.4], [-0.2, 0.35], [0.25, 0.1]]
+    shape = np.array([[0.0025, 0.0025, 2.0, 2.0], [0.003, 0.0017, 2.0, 2.0], [0.0028, 0.0018, 4.0, 4.0]])
+    walls = [(WALL_ARC, 0.0, 0.0, 0.012, 0.0, 2.0 * np.pi)]
+    out = {}
+    for law in (NORMAL_LINEAR, NORMAL_AREA):
+        out[law] = _drift(law, pos, vel, shape, [0.3, 1.0, 2.0], np.zeros(3), walls=walls, dt=1e-6,
+                          duration=0.05, out=5e-4, gravity=(0.0, -9.81))
+        assert out[law][2].counters["wall_contacts_max"] >= 1
+    print(f"\ndrum: linear |CD| max {out[0][0]:.3e} end {out[0][1]:+.3e}; "
+          f"area max {out[2][0]:.3e} end {out[2][1]:+.3e}")
+    assert out[NORMAL_AREA][0] < 0.01
+
+
+def test_undamped_seeds_on_a_wheel_energy_area_law():
+    """A disc and an n = 4 block dropped onto the top of a circular wheel (R = 10 mm, convex side),
+    e = 1, mu = 0, 0.012 s: each bounces once on the arc's face (the area law all along)."""
+    pos = [[0.003, 0.0135], [-0.0045, 0.0128]]
+    vel = [[0.0, -0.3], [0.05, -0.25]]
+    shape = np.array([[0.0025, 0.0025, 2.0, 2.0], [0.0028, 0.0018, 4.0, 4.0]])
+    walls = [(WALL_ARC, 0.0, 0.0, 0.010, 0.0, 2.0 * np.pi)]
+    dmax, dend, res, _ = _drift(NORMAL_AREA, pos, vel, shape, [0.0, 0.2], np.zeros(2), walls=walls,
+                                dt=1e-6, duration=0.012, out=2e-4, gravity=(0.0, -9.81))
+    assert res.counters["wall_contacts_max"] >= 1
+    print(f"\nwheel: area max {dmax:.3e} end {dend:+.3e}")
+    assert dmax < 0.01
+
+
+@pytest.mark.parametrize("R,concave,rs", [
+    (0.05, False, 0.003),                    # convex: R* = r, as a flat wall
+    (0.05, True, 0.003 * 0.05 / 0.047),      # inside a drum: r R / (R - r)
+    (0.0032, True, 8 * 0.003),               # a pocket bottom barely larger than the seed: capped
+])
+def test_arc_area_stiffness(R, concave, rs):
+    from solver.forces import area_stiffness_arc
+
+    kn, r, b = 1e4, 0.003, 0.002
+    assert area_stiffness_arc(kn, r, b, R, concave) == pytest.approx(3 * kn / (16 * rs * 0.1 * b), rel=1e-12)
