@@ -708,7 +708,7 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
         fstate[:] = st["fstate"]
         energy = {k: float(st["energy_" + k]) for k in ("ke_in", "pe_in", "pe_out")}
         regrowths = int(st["regrowths"])
-        jam_log = [list(map(float, r)) for r in np.asarray(st.get("jam_log", np.zeros((0, 7))))]
+        jam_log = [list(map(float, r)) for r in np.asarray(st.get("jam_log", np.zeros((0, 9))))]
         init = False
     else:
         step = 0
@@ -723,7 +723,7 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
         lists = Lists(0, 64, 64, warm_w)
         energy = {"ke_in": 0.0, "pe_in": 0.0, "pe_out": 0.0}
         regrowths = 0
-        jam_log = []  # rows [seed, t, x, y, cause (FAIL_*), wall, other seed] of the seeds taken out
+        jam_log = []  # rows [seed, t, x, y, cause (FAIL_*), wall, other seed, part, part]
         init = True
     floor_e = float(np.sum(setup.props["mass"] * np.linalg.norm(g) * setup.props["rb"])) + 1e-12
     ecap0 = 1024
@@ -833,7 +833,7 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
         st = {"step": np.int64(step), "t": np.float64(step * setup.dt), "status": status.copy(),
               "pose_ref": pose_ref.copy(), "counters": counters.copy(), "fstate": fstate.copy(),
               "regrowths": np.int64(regrowths),
-              "jam_log": np.array(jam_log, dtype=np.float64).reshape(-1, 7)}
+              "jam_log": np.array(jam_log, dtype=np.float64).reshape(-1, 9)}
         for k in last:
             st["last_" + k] = last[k].copy()
         for k, v in energy.items():
@@ -882,7 +882,7 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
                     f"t = {t:.6g} s (dt too large or stiffness too low for these speeds)")
         return f"unknown failure code {code} at t = {t:.6g} s"
 
-    def take_jam(live) -> str:
+    def take_jam(live, lists) -> str:
         """Take the seed the watchdog named out as jammed (on_jam = "remove"); clears the failure.
         Returns "" or, past the jam limit, the run's failure message."""
         code = int(counters[10])
@@ -899,10 +899,20 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
         fstate[1] = 0.0
         if not (0 <= i < live.n) or live.alive[i] == 0:  # gone through a sensor in that very step
             return ""
+        # the parts it touched at that step: what pinched it (the first two, by part index)
+        parts = []
+        wp = np.asarray(setup.model.wall_part)
+        for e in range(int(lists.wl_start[i]), int(lists.wl_start[i + 1])):
+            if lists.wcode[e] in (1, 2, 4, 5):
+                p = int(wp[int(lists.wl_w[e])])
+                if p not in parts:
+                    parts.append(p)
+        parts = sorted(parts)[:2] + [-1, -1]
         live.alive[i] = 0
         live.rm_reason[i] = 3
         jam_log.append([float(live.ids[i]), step * setup.dt, float(live.pos[i, 0]),
-                        float(live.pos[i, 1]), float(code), float(wall), float(other)])
+                        float(live.pos[i, 1]), float(code), float(wall), float(other),
+                        float(parts[0]), float(parts[1])])
         born = int(np.sum(status != STATUS_UNBORN))
         if len(jam_log) > max(JAM_MIN, JAM_LIMIT * born):
             return (f"{len(jam_log)} of the {born} seeds fed jammed (more than {JAM_LIMIT:.0%}): "
@@ -973,7 +983,7 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
             continue
         if counters[10] != 0:
             if setup.jam_remove and counters[10] != FAIL_NAN:
-                message = take_jam(live)
+                message = take_jam(live, lists)
                 if message:
                     result_status = "failed"
                     live, lists = compact(live, lists)
@@ -1008,8 +1018,9 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
 
 
 def _jam_dict(row, model) -> dict:
-    """One `Result.jams` entry from a jam-log row [seed, t, x, y, cause, wall, other]."""
-    seed, t, x, y, code, wall, other = row
+    """One `Result.jams` entry from a jam-log row [seed, t, x, y, cause, wall, other seed, part,
+    part] (the parts it touched then, -1 for none)."""
+    seed, t, x, y, code, wall, other, p0, p1 = row
     cause = {FAIL_DEEP_PAIR: "seed", FAIL_DEEP_WALL: "wall", FAIL_TUNNEL: "tunnel"}.get(int(code), "?")
     w = int(wall)
     where = ""
@@ -1022,9 +1033,13 @@ def _jam_dict(row, model) -> dict:
             "wall": f"pressed into{where} deeper than {DEEP_OVERLAP_FRACTION:.0%} of its smaller "
                     f"semi-axis",
             "tunnel": f"pushed through{where}"}.get(cause, "jammed")
+    names = tuple(model.part_names)
+    touched = [names[int(p)] if int(p) < len(names) else f"part {int(p)}" for p in (p0, p1) if p >= 0]
     msg = f"seed {int(seed)} jammed at t = {t:.6g} s at ({x * 1e3:.2f}, {y * 1e3:.2f}) mm: {what}"
+    if len(touched) == 2:
+        msg += f", caught between {touched[0]!r} and {touched[1]!r}"
     return {"seed": int(seed), "t": float(t), "x": float(x), "y": float(y), "cause": cause,
-            "wall": w, "other": int(other), "message": msg}
+            "wall": w, "other": int(other), "parts": touched, "message": msg}
 
 
 def _public(counters, status) -> dict:

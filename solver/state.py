@@ -80,7 +80,8 @@ class Result(NamedTuple):
     (total, from t = 0), t_end [s], counters (dict of ints), timings (compile_s, loop_s), and
     jams: the seeds taken out jammed (`Model.on_jam == "remove"`), in order, each a dict
     ``{"seed", "t" [s], "x" [m], "y" [m], "cause": "wall" | "seed" | "tunnel", "wall", "other",
-    "message"}`` ("wall": wall index or -1; "other": the other seed's index or -1)."""
+    "parts", "message"}`` ("wall": wall index or -1; "other": the other seed's index or -1;
+    "parts": the names of the (at most two) parts it touched then)."""
 
     status: str
     message: str

@@ -66,6 +66,8 @@ def test_remove_takes_the_jammed_seed_out_logs_it_and_finishes():
     jam = result.jams[0]
     assert jam["seed"] == 0 and jam["cause"] == "wall" and jam["wall"] == 0 and jam["other"] == -1
     assert "seed 0 jammed" in jam["message"] and "part 'casing' (wall 0)" in jam["message"]
+    assert jam["parts"] == ["casing", "piston"]
+    assert jam["message"].endswith("caught between 'casing' and 'piston'")
     # the two equal walls share the squeeze: each overlap reaches 20 % of R (0.6 mm) when the piston
     # has moved 1.2 mm, at 12 ms, with the disc's centre moved half of that
     assert 0.0118 < jam["t"] < 0.0125
