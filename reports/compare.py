@@ -4,7 +4,8 @@
     comparison.json   per run: label, path, status, error (if unusable), the indices
                       (quality_of_feed_index, multiples_index, miss_index, precision,
                       precision_cv_mean, gbt6973 cv_qualified, flow cv, seeds-per-cell shares),
-                      xr_m, n_events, checks (pass/fail against the standard)
+                      xr_m, n_events, checks (pass/fail against the standard), jammed (seeds
+                      taken out pinched between parts, run.json "jams"; None if not recorded)
     comparison_hist.png, comparison_indices.png
     comparison.html   self-contained (base64 images, inline CSS)
 Statistics are recomputed from each run's events and run.json's report settings (nothing is
@@ -58,7 +59,7 @@ def collect(run_dirs, labels=None, standard: str | None = None) -> list[dict]:
         raise ReportError(f"comparison: {len(labels)} labels for {len(run_dirs)} runs")
     for path, label in zip(run_dirs, labels):
         row = {"label": label or Path(str(path)).name, "path": str(path), "status": "unreadable",
-               "error": None, "stats": None}
+               "error": None, "stats": None, "jammed": None}
         try:
             run = open_run(path)
             row["label"] = _label(run, label)
@@ -73,6 +74,8 @@ def collect(run_dirs, labels=None, standard: str | None = None) -> list[dict]:
                 flow_window=cfg["flow_window"],
             )
             row["stats"] = st
+            jams = run.meta.get("jams")
+            row["jammed"] = len(jams) if isinstance(jams, list) else None
             run.close()
         except ReportError as exc:
             row["error"] = str(exc)
@@ -82,7 +85,7 @@ def collect(run_dirs, labels=None, standard: str | None = None) -> list[dict]:
 
 def _summary_row(row: dict) -> dict:
     st = row["stats"]
-    out = {k: row[k] for k in ("label", "path", "status", "error")}
+    out = {k: row[k] for k in ("label", "path", "status", "error", "jammed")}
     if st is None:
         return out
     out.update(
@@ -171,12 +174,12 @@ def write_comparison(run_dirs, out_dir, *, labels=None, standard: str | None = N
 
     head = ("<tr><th>run</th><th>status</th><th>seeds</th><th>Xr [cm]</th><th>QFI [%]</th>"
             "<th>multiples [%]</th><th>miss [%]</th><th>precision [%]</th>"
-            "<th>CV qualified [%]</th><th>cells 0/1/2/≥3 [%]</th><th>standard</th></tr>")
+            "<th>CV qualified [%]</th><th>cells 0/1/2/≥3 [%]</th><th>jammed</th><th>standard</th></tr>")
     body = []
     for s in summary:
         if s.get("error") or "quality_of_feed_index" not in s:
             body.append(f"<tr><td>{esc(s['label'])}</td><td>{esc(s['status'])}</td>"
-                        f'<td colspan="9" class="fail">{esc(s.get("error"))}</td></tr>')
+                        f'<td colspan="10" class="fail">{esc(s.get("error"))}</td></tr>')
             continue
         checks = {c["index"]: c["pass"] for c in s["checks"]}
 
@@ -195,7 +198,8 @@ def write_comparison(run_dirs, out_dir, *, labels=None, standard: str | None = N
             + cell("miss_index", s["miss_index"])
             + cell("precision", s["precision"])
             + cell("gbt6973.cv_qualified", s["cv_qualified"])
-            + f"<td>{cells}</td><td>{esc(s['standard'])}</td></tr>"
+            + f"<td>{cells}</td><td class=\"num\">{fmt(s['jammed'])}</td>"
+            f"<td>{esc(s['standard'])}</td></tr>"
         )
     html = (
         "<h1>seedsim comparison</h1>"

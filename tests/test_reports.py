@@ -19,7 +19,7 @@ REPORT = {"forward_speed_kmh": 3.6, "cells": 10, "wheel_rpm": 60.0, "formats": [
 SECTIONS = ("status", "summary", "animation", "statistics", "cells", "plots", "counters")
 
 
-def _event_run(path, ratios, *, status="finished", message="", report=REPORT, frames=4):
+def _event_run(path, ratios, *, status="finished", message="", report=REPORT, frames=4, jams=None):
     """A run with 1 seed moving through `frames` frames and events at gaps ratios · T."""
     times = 1.0 + T * np.concatenate([[0.0], np.cumsum(ratios)]) if ratios is not None else []
     w = RunWriter(path, shape=np.array([[0.01, 0.006, 2.5, 2.5]]), kind=[0], kind_names=["soy"],
@@ -38,8 +38,9 @@ def _event_run(path, ratios, *, status="finished", message="", report=REPORT, fr
     if status == "running":
         w.close()
     else:
+        extra = {} if jams is None else {"jams": jams}
         w.finish(status, message, counters={"pp_fallbacks": 3, "wall_failures": 0,
-                                            "removed_sensor": 1, "left_domain": 0})
+                                            "removed_sensor": 1, "left_domain": 0}, **extra)
     return path
 
 
@@ -118,7 +119,10 @@ def test_plots_without_data_still_render(tmp_path):
 
 def test_comparison(tmp_path):
     a = _event_run(tmp_path / "a", [1.0] * 10)
-    b = _event_run(tmp_path / "b", [1, 0.3, 0.7, 2, 1, 1, 1, 1, 3, 1])
+    jam = {"seed": 7, "t": 0.5, "x": 0.01, "y": 0.02, "cause": "wall", "wall": 1, "other": -1,
+           "parts": ["wheel", "housing"], "message": "seed 7 jammed at t = 0.5 s"}
+    b = _event_run(tmp_path / "b", [1, 0.3, 0.7, 2, 1, 1, 1, 1, 3, 1],
+                   jams=[jam, dict(jam, seed=9, message="seed 9 jammed at t = 0.9 s")])
     (tmp_path / "broken").mkdir()
     path = write_comparison([a, b, tmp_path / "broken"], tmp_path / "cmp",
                             labels=["ideal", "worn", "broken"])
@@ -130,6 +134,7 @@ def test_comparison(tmp_path):
     assert runs["worn"]["miss_index"] == pytest.approx(20.0)
     assert runs["worn"]["quality_of_feed_index"] == pytest.approx(70.0)
     assert runs["ideal"]["all_pass"] is True and runs["worn"]["all_pass"] is False
+    assert runs["worn"]["jammed"] == 2 and runs["ideal"]["jammed"] is None  # a run without the log
     assert "no run.json" in runs["broken"]["error"]
     html = path.read_text(encoding="utf-8")
     _assert_self_contained(html)
@@ -150,3 +155,17 @@ def test_synthetic_run_report_end_to_end(tmp_path):
     np.testing.assert_allclose(stats["event_times"],
                                np.sort(info["t_cross"][np.isfinite(info["t_cross"])]))
     _assert_self_contained(path.read_text(encoding="utf-8"))
+
+
+def test_report_lists_jammed_seeds(tmp_path):
+    jam = {"seed": 7, "t": 0.5, "x": 0.01, "y": 0.02, "cause": "wall", "wall": 1, "other": -1,
+           "parts": ["wheel", "housing"],
+           "message": "seed 7 jammed at t = 0.5 s at (10.00, 20.00) mm: caught between 'wheel' and 'housing'"}
+    run = _event_run(tmp_path / "run", [1, 1, 1, 1], jams=[jam])
+    html = write_report(run, formats=[], size=(160, 120)).read_text(encoding="utf-8")
+    assert 'id="jams"' in html and "Jammed seeds (1)" in html
+    assert "caught between &#x27;wheel&#x27; and &#x27;housing&#x27;" in html or "caught between 'wheel'" in html
+    stats = json.loads((tmp_path / "run" / "stats.json").read_text())
+    assert stats["jammed"]["count"] == 1
+    clean = _event_run(tmp_path / "clean", [1, 1, 1, 1])
+    assert 'id="jams"' not in write_report(clean, formats=[], size=(160, 120)).read_text(encoding="utf-8")
