@@ -858,28 +858,50 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
                        alive=status == STATUS_ALIVE, part_angle=pp[:, 0].copy(),
                        part_offset=pp[:, 1:3].copy(), state=state))
 
-    def fail_message(live) -> str:
+    def touched_parts(i, lists) -> list:
+        """The parts live seed i touched at the last step (ascending part index)."""
+        parts = set()
+        if lists is None or not (0 <= i < lists.n):
+            return []
+        wp = np.asarray(setup.model.wall_part)
+        for e in range(int(lists.wl_start[i]), int(lists.wl_start[i + 1])):
+            if lists.wcode[e] in (1, 2, 4, 5):
+                parts.add(int(wp[int(lists.wl_w[e])]))
+        return sorted(parts)
+
+    def fail_message(live, lists=None, hint=True) -> str:
         code = int(counters[10])
         i = int(counters[11])
         t = step * setup.dt
         oid = int(live.ids[i]) if 0 <= i < live.n else -1
+        why = ""
+        if hint and code in (FAIL_DEEP_PAIR, FAIL_DEEP_WALL, FAIL_TUNNEL):
+            names = tuple(setup.model.part_names)
+            parts = [names[p] if p < len(names) else f"part {p}" for p in touched_parts(i, lists)]
+            if len(parts) >= 2:
+                why = (f" (caught between {parts[0]!r} and {parts[1]!r}: a gap of the drawing "
+                       f"narrower than the seed there; [run] on_jam = \"remove\" takes such seeds "
+                       f"out as jammed and goes on)")
         if code == FAIL_NAN:
-            return (f"seed {oid}: non-finite position or velocity at t = {t:.6g} s "
-                    f"(dt too large or stiffness too low/high for this scene)")
+            return (f"seed {oid}: non-finite position or velocity at t = {t:.6g} s"
+                    + (" (dt too large or stiffness too low/high for this scene)" if hint else ""))
         if code == FAIL_DEEP_PAIR:
             j = int(counters[12])
             oj = int(live.ids[j]) if 0 <= j < live.n else -1
             lim = DEEP_OVERLAP_FRACTION * min(live.minsemi[i], live.minsemi[j])
             return (f"seeds {oid} and {oj}: overlap {fstate[1]:.3g} m deeper than "
                     f"{DEEP_OVERLAP_FRACTION:.0%} of the smaller semi-axis ({lim:.3g} m) at "
-                    f"t = {t:.6g} s (dt too large or stiffness too low for these speeds)")
+                    f"t = {t:.6g} s" + (why or (" (dt too large or stiffness too low for these speeds)"
+                                              if hint else "")))
         if code == FAIL_DEEP_WALL:
             return (f"seed {oid}: overlap with wall {int(counters[12])} deeper than "
-                    f"{DEEP_OVERLAP_FRACTION:.0%} of its smaller semi-axis at t = {t:.6g} s "
-                    f"(dt too large or wall stiffness too low for these speeds)")
+                    f"{DEEP_OVERLAP_FRACTION:.0%} of its smaller semi-axis at t = {t:.6g} s"
+                    + (why or (" (dt too large or wall stiffness too low for these speeds)"
+                               if hint else "")))
         if code == FAIL_TUNNEL:
             return (f"seed {oid}: its centre tunnelled through wall {int(counters[12])} at "
-                    f"t = {t:.6g} s (dt too large or stiffness too low for these speeds)")
+                    f"t = {t:.6g} s" + (why or (" (dt too large or stiffness too low for these speeds)"
+                                              if hint else "")))
         return f"unknown failure code {code} at t = {t:.6g} s"
 
     def take_jam(live, lists) -> str:
@@ -894,20 +916,13 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
             other = int(live.ids[j]) if 0 <= j < live.n else -1
         else:
             wall = int(counters[12])
-        detail = fail_message(live).split(" (dt too large")[0]
+        detail = fail_message(live, hint=False)
         counters[10:13] = 0
         fstate[1] = 0.0
         if not (0 <= i < live.n) or live.alive[i] == 0:  # gone through a sensor in that very step
             return ""
         # the parts it touched at that step: what pinched it (the first two, by part index)
-        parts = []
-        wp = np.asarray(setup.model.wall_part)
-        for e in range(int(lists.wl_start[i]), int(lists.wl_start[i + 1])):
-            if lists.wcode[e] in (1, 2, 4, 5):
-                p = int(wp[int(lists.wl_w[e])])
-                if p not in parts:
-                    parts.append(p)
-        parts = sorted(parts)[:2] + [-1, -1]
+        parts = touched_parts(i, lists)[:2] + [-1, -1]
         live.alive[i] = 0
         live.rm_reason[i] = 3
         jam_log.append([float(live.ids[i]), step * setup.dt, float(live.pos[i, 0]),
@@ -989,7 +1004,7 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
                     live, lists = compact(live, lists)
                     break
             else:
-                result_status, message = "failed", fail_message(live)
+                result_status, message = "failed", fail_message(live, lists)
                 break
         live, lists = compact(live, lists)
         ke, pe, imax = _energy(live, g)

@@ -55,6 +55,10 @@ def test_a_jam_stops_the_run_by_default():
     result = simulate(_piston([0.0], on_jam="stop"), checkpoint_every_frame=False)
     assert result.status == "failed"
     assert "seed 0: overlap with wall 0 deeper than 20% of its smaller semi-axis" in result.message
+    # the message names what pinched it and the way out, not the time step
+    assert result.message.endswith(
+        "(caught between 'casing' and 'piston': a gap of the drawing narrower than the seed there; "
+        '[run] on_jam = "remove" takes such seeds out as jammed and goes on)')
     assert result.jams == ()
 
 
