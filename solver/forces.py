@@ -59,10 +59,12 @@ Normal laws (`normal_force`, id = `solver.model.NORMAL_*`):
   plus it on the convex side of a wheel; discs: the circles' lens), L = |AB|, the chord normal and
   midpoint: exactly -grad U there too (the arc's normals integrate to L n, and the chord's
   bisector passes through the circle's centre, so the torque at the midpoint is exact), with k_A
-  from `area_stiffness_arc` (R* = r_i on the convex side, r_i R / (R - r_i) inside a drum). Where
-  a crossing falls past a segment's or an arc's end (a seed on a wall end or a polyline corner),
-  at vertex contacts, and against ELLIPTIC ARCS, the contact uses the LINEAR law on the wall
-  overlap (the switch at an end is not energy-consistent).
+  from `area_stiffness_arc` (R* = r_i on the convex side, r_i R / (R - r_i) inside a drum).
+  ELLIPTIC ARCS likewise (`_ellipse_cap`: the elliptic segment is a b (dt - sin dt) / 2; the
+  chord midpoint gives the exact torque for any wall curve, `_chord_cap`), R the ellipse's
+  tightest radius of curvature b^2 / a. Where a crossing falls past a wall's end (a seed on a
+  wall end or a polyline corner) and at vertex contacts the contact uses the LINEAR law on the
+  wall overlap (the switch at an end is not energy-consistent).
 
 Tangential law (`tangential_force`): Cundall-Strack incremental spring with Coulomb limit.
 The spring u (2,) [m] is carried per contact; each step it is first rotated into the current
@@ -447,22 +449,18 @@ def _halfplane_cap(x, y, th, A, B, n1, n2, ox, oy, nx, ny, tol, max_iter):
     return 1, area, math.hypot(bx - ax, by - ay), ax, ay, bx, by
 
 @njit(cache=EXT_CACHE, fastmath=FASTMATH)
-def _arc_cap(x, y, th, A, B, n1, n2, cx, cy, R, uA, uB, concave, tol, max_iter):
-    """The part of a posed superellipse beyond a circle (centre c, radius R [m]): outside it when
-    the seed is inside (concave side, a drum), inside it when the seed is outside (convex, a
-    wheel), given the circle's arc inside the seed, CCW from angle uA to uB [rad] (the wall
-    contact's crossings A, B).
+def _chord_cap(x, y, th, A, B, n1, n2, ax, ay, bx, by, seg, concave, tol, max_iter):
+    """The part of a posed superellipse beyond a wall curve that cuts its boundary at A and B:
+    the seed's cap beyond the chord AB (Gauss-Legendre, `_halfplane_cap`) minus (concave side:
+    the curve bulges away from the seed) or plus (convex) `seg` [m^2], the area between the chord
+    and the curve. Returns (code, area [m^2], chord |AB| [m]); code 1 ok, else 0 / -1 as
+    `_halfplane_cap` (the caller then uses the linear law).
 
-    Returns (code, area [m^2], chord |AB| [m]): code 1 ok, 0 / -1 as `_halfplane_cap` (then the
-    caller uses the linear law). The region is the seed's cap beyond the chord AB (Gauss-Legendre,
-    `_halfplane_cap`) minus (concave) or plus (convex) the circular segment between the chord and
-    the arc, R^2 (phi - sin phi) / 2 with phi = uB - uA. Its gradient is exact in the chord
-    geometry: dA/dx = |AB| n (the arc's normals integrate to the chord's), and the torque of that
-    force at the chord midpoint is exact because the chord's bisector passes through c."""
-    ax = cx + R * math.cos(uA)
-    ay = cy + R * math.sin(uA)
-    bx = cx + R * math.cos(uB)
-    by = cy + R * math.sin(uB)
+    Exact in the chord geometry for ANY wall curve: translating the seed by dx changes the area
+    by |AB| n.dx (the curve's normals integrate to the chord's normal times |AB|), and rotating it
+    about its centre c by the moment about c of that force applied at the chord midpoint m, since
+    the integral of (r - c) x n ds along the curve is -(|B|^2 - |A|^2) / 2 - c x N = (m - c) x N
+    (N the integrated normal)."""
     ex = bx - ax
     ey = by - ay
     L = math.sqrt(ex * ex + ey * ey)
@@ -476,12 +474,49 @@ def _arc_cap(x, y, th, A, B, n1, n2, cx, cy, R, uA, uB, concave, tol, max_iter):
     hc, cap, cl, _, _, _, _ = _halfplane_cap(x, y, th, A, B, n1, n2, ax, ay, hx, hy, tol, max_iter)
     if hc != 1:
         return hc, 0.0, 0.0
-    phi = (uB - uA) % (2.0 * math.pi)
-    seg = 0.5 * R * R * (phi - math.sin(phi))
     area = cap - seg if concave else cap + seg
     if not area > 0.0:
         return 0, 0.0, 0.0
     return 1, area, L
+
+
+@njit(cache=EXT_CACHE, fastmath=FASTMATH)
+def _ellipse_cap(x, y, th, A, B, n1, n2, params, tA, tB, concave, tol, max_iter):
+    """`_chord_cap` against an elliptic arc (`params` its wall row: c + M cos t + m sin t) whose
+    curve inside the seed runs CCW from eccentric anomaly tA to tB [rad]; the elliptic segment
+    between chord and curve is a b (dt - sin dt) / 2 (the affine image of a circular segment)."""
+    cx = params[0]
+    cy = params[1]
+    Mx = params[2]
+    My = params[3]
+    mx = -params[4] * My
+    my = params[4] * Mx
+    ax = cx + Mx * math.cos(tA) + mx * math.sin(tA)
+    ay = cy + My * math.cos(tA) + my * math.sin(tA)
+    bx = cx + Mx * math.cos(tB) + mx * math.sin(tB)
+    by = cy + My * math.cos(tB) + my * math.sin(tB)
+    dt = (tB - tA) % (2.0 * math.pi)
+    ab = params[4] * (Mx * Mx + My * My)
+    return _chord_cap(x, y, th, A, B, n1, n2, ax, ay, bx, by, 0.5 * ab * (dt - math.sin(dt)),
+                      concave, tol, max_iter)
+
+
+@njit(cache=EXT_CACHE, fastmath=FASTMATH)
+def _arc_cap(x, y, th, A, B, n1, n2, cx, cy, R, uA, uB, concave, tol, max_iter):
+    """The part of a posed superellipse beyond a circle (centre c, radius R [m]): outside it when
+    the seed is inside (concave side, a drum), inside it when the seed is outside (convex, a
+    wheel), given the circle's arc inside the seed, CCW from angle uA to uB [rad] (the wall
+    contact's crossings A, B).
+
+    Returns (code, area [m^2], chord |AB| [m]): code 1 ok, 0 / -1 as `_halfplane_cap` (then the
+    caller uses the linear law). The region is the seed's cap beyond the chord AB (Gauss-Legendre,
+    `_halfplane_cap`) minus (concave) or plus (convex) the circular segment between the chord and
+    the arc, R^2 (phi - sin phi) / 2 with phi = uB - uA. Its gradient is exact in the chord
+    geometry (`_chord_cap`)."""
+    phi = (uB - uA) % (2.0 * math.pi)
+    return _chord_cap(x, y, th, A, B, n1, n2, cx + R * math.cos(uA), cy + R * math.sin(uA),
+                      cx + R * math.cos(uB), cy + R * math.sin(uB),
+                      0.5 * R * R * (phi - math.sin(phi)), concave, tol, max_iter)
 
 
 # per-entry result codes of the contact loops
@@ -1050,6 +1085,22 @@ def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
                 if use_area:
                     arc_R = aR
                     arc_concave = concave
+            elif law == 2 and kind == 2 and gs[k, 6] < 0.0 and gs[k, 7] < 0.0:
+                # area law against an elliptic arc, while both crossings lie on its span
+                qx = lx - wall_params[w, 0]
+                qy = ly - wall_params[w, 1]
+                M2 = wall_params[w, 2] * wall_params[w, 2] + wall_params[w, 3] * wall_params[w, 3]
+                qa = (qx * wall_params[w, 2] + qy * wall_params[w, 3]) / M2
+                qb = (-qx * wall_params[w, 3] + qy * wall_params[w, 2]) / (wall_params[w, 4] * M2)
+                concave = qa * qa + qb * qb < 1.0
+                hc, ar, cl = _ellipse_cap(lx, ly, lth, shape[i, 0], shape[i, 1], shape[i, 2],
+                                          shape[i, 3], wall_params[w], wwarm[e, 0], wwarm[e, 1],
+                                          concave, tol, max_iter)
+                if hc == 1:
+                    use_area = True
+                    # R* from the tightest curvature, b^2 / a, constant per wall (conservative)
+                    arc_R = wall_params[w, 4] * wall_params[w, 4] * math.sqrt(M2)
+                    arc_concave = concave
             side = _wall_side(kind, wall_params[w], lx, ly)
             if side == 0.0:
                 whist[e, 2] = 0.0
@@ -1086,7 +1137,7 @@ def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
                     ka = area_stiffness_wall(kn[ma, mb], req, minsemi[i])
                 fn, cn = area_normal(ar, cl, vn, ka, zeta[ma, mb], mass[i])
             else:
-                # NORMAL_AREA (2) at elliptic arcs, segment ends and arc ends: the linear law
+                # NORMAL_AREA (2) at vertex contacts and where a crossing is past a wall end: linear
                 fn, cn = normal_force(law, delta, vn, kn[ma, mb], zeta[ma, mb], mass[i])
             vtx = vrx - vn * nx
             vty = vry - vn * ny

@@ -19,7 +19,7 @@ from shapely.geometry import Polygon
 
 from solver.contact import contact_batch, overlap_area_batch
 from solver.engine import simulate
-from solver.model import NORMAL_AREA, NORMAL_LINEAR, WALL_ARC, WALL_SEGMENT
+from solver.model import NORMAL_AREA, NORMAL_LINEAR, WALL_ARC, WALL_ELLIPSE_ARC, WALL_SEGMENT
 
 from test_engine_scenes import make_model, shape_props
 
@@ -168,6 +168,22 @@ def _wall_potential(law, f, shape, walls, kn):
             assert ok.all()
             e += 0.5 * kn * float((np.clip(overlap, 0.0, None) ** 2).sum())
             continue
+        if w[0] == WALL_ELLIPSE_ARC:  # full ellipses here, axis-aligned (M along x)
+            c = np.array(w[1:3], dtype=float)
+            a_, b_ = float(w[3]), float(w[5]) * float(w[3])
+            for k in range(len(pose)):
+                seed = _poly(pose[k], shape[k])
+                q = pose[k, :2] - c
+                inside = (q[0] / a_) ** 2 + (q[1] / b_) ** 2 < 1.0
+                ell = _ellipse_poly(c, a_, b_)
+                a = seed.difference(ell).area if inside else seed.intersection(ell).area
+                if a > 0:
+                    r = math.sqrt(float(area(shape[k][None, :])[0]) / math.pi)
+                    R = b_ * b_ / a_
+                    rs = min(r * R / (R - r), 8 * r) if (inside and R > r) else (8 * r if inside else r)
+                    ka = 3.0 * kn / (16.0 * rs * 0.1 * min(shape[k, 0], shape[k, 1]))
+                    e += 0.5 * ka * a * a
+            continue
         if w[0] == WALL_ARC:  # full circles here: the part of the seed beyond the circle
             c = np.array(w[1:3], dtype=float)
             R = float(w[3])
@@ -199,6 +215,11 @@ def _wall_potential(law, f, shape, walls, kn):
 def _circle(c, R, n=20000):
     t = np.linspace(0, 2 * np.pi, n, endpoint=False)
     return Polygon(np.c_[c[0] + R * np.cos(t), c[1] + R * np.sin(t)])
+
+
+def _ellipse_poly(c, a, b, n=20000):
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    return Polygon(np.c_[c[0] + a * np.cos(t), c[1] + b * np.sin(t)])
 
 
 def _beyond_circle(seed, c, R, inside):
@@ -444,3 +465,79 @@ def test_arc_area_stiffness(R, concave, rs):
 
     kn, r, b = 1e4, 0.003, 0.002
     assert area_stiffness_arc(kn, r, b, R, concave) == pytest.approx(3 * kn / (16 * rs * 0.1 * b), rel=1e-12)
+
+
+ELLIPSE_CASES = [  # (shape, pose, ellipse centre, a, b, major-axis angle): inside and outside
+    ([0.004, 0.002, 2.0, 2.0], [0.002, -0.0083, 0.4], (0.0, 0.0), 0.016, 0.010, 0.0),
+    ([0.004, 0.002, 4.0, 4.0], [0.0135, 0.002, 1.2], (0.0, 0.0), 0.016, 0.010, 0.0),
+    ([0.0045, 0.0015, 3.0, 2.5], [0.004, 0.0114, -0.3], (0.0, 0.0), 0.014, 0.008, 0.5),
+    ([0.003, 0.003, 2.0, 2.0], [0.0, 0.0108, 0.0], (0.0, 0.0), 0.014, 0.008, 0.0),
+]
+
+
+def _ellipse_params(c, a, b, ang):
+    return np.array([c[0], c[1], a * math.cos(ang), a * math.sin(ang), b / a, 0.0, 2 * math.pi, 0.0])
+
+
+def _ellipse_area(pose, shape, params):
+    from solver.forces import _ellipse_cap
+    from solver.walls import _wall_contact
+
+    warm = np.zeros(4)
+    code, delta, nx, ny, px, py = _wall_contact(pose[0], pose[1], pose[2], *shape, WALL_ELLIPSE_ARC,
+                                                params, 1e-14, 60, warm)
+    assert code == 1
+    M = params[2:4]
+    q = pose[:2] - params[:2]
+    a2 = M @ M
+    qa = (q @ M) / a2
+    qb = (-q[0] * M[1] + q[1] * M[0]) / (params[4] * a2)
+    inside = qa * qa + qb * qb < 1.0
+    hc, a, L = _ellipse_cap(pose[0], pose[1], pose[2], *shape, params, warm[0], warm[1], inside,
+                            1e-14, 60)
+    return hc, a, L, np.array([nx, ny]), np.array([px, py]), inside
+
+
+@pytest.mark.parametrize("k", range(len(ELLIPSE_CASES)))
+def test_ellipse_cap_area_and_its_gradient(k):
+    """Elliptic-arc area law: the part of the seed beyond the ellipse equals shapely's, and the
+    engine's L n at the chord midpoint is dA/d(x, y, theta): the midpoint gives the exact torque
+    for a non-circular wall too."""
+    shape, pose, c, a, b, ang = ELLIPSE_CASES[k]
+    shape = np.array(shape)
+    pose = np.array(pose)
+    params = _ellipse_params(c, a, b, ang)
+    hc, A_ov, L, n, m, inside = _ellipse_area(pose, shape, params)
+    assert hc == 1 and A_ov > 0
+    t = np.linspace(0, 2 * np.pi, 20000, endpoint=False)
+    ell = Polygon(np.c_[c[0] + a * np.cos(t) * math.cos(ang) - b * np.sin(t) * math.sin(ang),
+                        c[1] + a * np.cos(t) * math.sin(ang) + b * np.sin(t) * math.cos(ang)])
+    seed = _poly(pose, shape)
+    ref = seed.difference(ell).area if inside else seed.intersection(ell).area
+    assert A_ov == pytest.approx(ref, rel=2e-4)
+    g = []
+    for q, h in ((0, 1e-8), (1, 1e-8), (2, 1e-6)):
+        pp, pm = pose.copy(), pose.copy()
+        pp[q] += h
+        pm[q] -= h
+        g.append((_ellipse_area(pp, shape, params)[1] - _ellipse_area(pm, shape, params)[1]) / (2 * h))
+    assert np.allclose(g[:2], L * n, rtol=0, atol=2e-6 * L)
+    torque = (m[0] - pose[0]) * L * n[1] - (m[1] - pose[1]) * L * n[0]
+    assert g[2] == pytest.approx(torque, rel=1e-4, abs=1e-6 * L * max(shape[:2]))
+
+
+def test_undamped_seeds_in_an_elliptic_drum_energy_both_laws():
+    """Three seeds bouncing inside an elliptic drum (32 x 20 mm, one full elliptic-arc wall),
+    e = 1, mu = 0, gravity on, 0.05 s: the elliptic-arc area law conserves energy."""
+    pos = [[-0.006, -0.003], [0.006, 0.0], [0.0, 0.004]]
+    vel = [[0.3, -0.4], [-0.2, 0.35], [0.25, 0.1]]
+    shape = np.array([[0.0025, 0.0025, 2.0, 2.0], [0.003, 0.0017, 2.0, 2.0], [0.0028, 0.0018, 4.0, 4.0]])
+    walls = [(WALL_ELLIPSE_ARC, 0.0, 0.0, 0.016, 0.0, 0.625, 0.0, 2.0 * np.pi)]
+    out = {}
+    for law in (NORMAL_LINEAR, NORMAL_AREA):
+        out[law] = _drift(law, pos, vel, shape, [0.3, 1.0, 2.0], np.zeros(3), walls=walls, dt=1e-6,
+                          duration=0.05, out=5e-4, gravity=(0.0, -9.81))
+        assert out[law][2].counters["wall_contacts_max"] >= 1
+    print(f"\nelliptic drum: linear |CD| max {out[0][0]:.3e} end {out[0][1]:+.3e}; "
+          f"area max {out[2][0]:.3e} end {out[2][1]:+.3e}")
+    assert out[NORMAL_AREA][0] < 0.01
