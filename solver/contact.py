@@ -21,8 +21,15 @@ Methods (``METHODS``, ids in ``METHOD_IDS``):
   (the paper's "no root"); one root, or both starts on the same root: **failure** (code -1). It never
   falls back and has no disc fast path, because it is the baseline being measured.
 - ``"intersection"`` (1): the same geometry solved robustly. i's boundary is walked in a smooth
-  two-chart parameter ``tau`` (below). Seed: i's support point towards c_j, after a separating-axis test
-  along the centre line (``h_i(u) + h_j(-u) < |c_j - c_i|``: apart, two support evaluations); if it is
+  two-chart parameter ``tau`` (below). **The cheaper boundary is walked** (``_intersection_cold``):
+  when j's boundary is cheaper to walk than i's (``_walk_rank``: disc/ellipse < integer or
+  half-integer n1 == n2 < any other; ties keep i), the cold solve is that of (j, i), mapped back
+  (same overlap and point bit for bit, normal negated; warm data stored in (i, j) terms, below), so
+  an n = 3 seed against an ellipse costs what the ellipse against the n = 3 seed costs. The MTD
+  fallback and its chord retry walk i as given. Seed: i's support point towards c_j (the unit
+  centre line, no trigonometry), after a separating-axis test
+  along the centre line (``h_i(u) + h_j(-u) < |c_j - c_i|``: apart, two support evaluations; the
+  exact h_j only when h_i plus a lower bound of h_j, ``_support_lower``, leaves it open); if it is
   not inside j, i's support point along j's inward gradient there (one step of the common-normal fixed
   point, ``NORMAL_SEED_ITERS``) replaces it when F_j is lower; if that is still not inside j,
   ``f(tau) = F_j(x_i(tau))`` is minimised along i's boundary from there (Newton steps on a
@@ -37,7 +44,10 @@ Methods (``METHODS``, ids in ``METHOD_IDS``):
   A, B are the last evaluated points moved along their second-order Taylor polynomial by that final
   step (no further chart evaluation). C and D: Halley's method along the bisector (``_ray_root``,
   safeguarded by a bracket; F' and F'' along the ray from the same ``pow`` as F), C from the sagitta
-  of i's arc, D from the chord midpoint. Warm start (``_warm_chord``,
+  of i's arc, D from F_j linearised at i's arc point of mid parameter (F_j and its gradient there
+  come with that point's evaluation; from the chord midpoint when that says nothing). Chart points
+  of n1 == n2 = 2, 3, 4 get their derivatives with one division (``_chart_g2``) and F_j of n = 3, 4
+  its derivatives by multiplication (``_powabs_d2_int``). Warm start (``_warm_chord``,
   tried first by the dispatcher when the pair was in contact at the last call): the last A and B,
   kept in i's local frame so that they ride along with i, are polished by a plain 2x2 Newton on
   (F_i, F_j) = 0 in world coordinates (no chart, so no ``pow`` for integer n), accepted only if both
@@ -68,7 +78,9 @@ Methods (``METHODS``, ids in ``METHOD_IDS``):
 Cheap rejection before any iteration: bounding circles (``max(A, B)`` for n <= 2, else ``sqrt(A²+B²)``),
 then the bounding rectangles: exact boxes for ``paper``; for the other methods the closed-form box of
 the enclosing shape with both exponents ``max(n1, n2)`` (exact when n1 == n2; avoids the support Newton
-when n1 != n2). A pair with warm data (in contact at the last step) skips the box test.
+when n1 != n2), computed only when the boxes of inscribed ellipses (``_support_lower``, no ``pow``)
+do not already overlap, so the same pairs are rejected. A pair with warm data (in contact at the
+last step) skips the box test.
 
 Fast paths: disc–disc (A == B, n1 == n2 == 2 on both) is analytic in every method except ``paper``;
 exponents equal to 2 never call ``pow``, and integer, half- and quarter-integer exponents (n, n - 1, 1/n)
@@ -91,9 +103,11 @@ code 0 apart, 1 contact, 2 contact after a fallback, -1 every method failed. ``m
 ``METHOD_IDS[name]``, optionally ``| NO_FALLBACK``. ``tol`` is dimensionless: implicit-function residuals
 ``|F| <= tol`` (F ≈ n·distance/size near a boundary) and MTD angle brackets ``<= tol`` [rad].
 ``warm`` (WARM_SIZE,) = (10,) float64, in/out: ``warm[2]`` is a bit mask, 0 = cold; ``W_TAU`` (1):
-``warm[0:2]`` hold tau_A, tau_B of the last cold solve; ``W_MTD`` (2): ``warm[3]`` holds the MTD
-angle [rad]; ``W_CHORD`` (4): ``warm[4:8]`` = A, B in i's local frame [m], ``warm[8:10]`` = the
-distances [m] from the chord midpoint to C and D; ``W_AXIS`` (8): ``warm[4:6]`` = a unit world
+``warm[0:2]`` hold tau_A, tau_B (i's chart) of the last cold solve when it walked i (not set after a
+swapped solve; no kernel reads them at present); ``W_MTD`` (2): ``warm[3]`` holds the MTD
+angle [rad]; ``W_CHORD`` (4): ``warm[4:8]`` = A, B in i's local frame [m] (i's boundary, CCW,
+enters j at A), ``warm[8:10]`` = the distances [m] from the chord midpoint to C and D, the same
+meaning whichever boundary the cold solve walked; ``W_AXIS`` (8): ``warm[4:6]`` = a unit world
 axis that separated the pair at the last call. Every loop is bounded; no allocation.
 
 Other kernels: ``_overlap_area(<same 14 pose/shape args>, tol, max_iter, warm) -> (code, area [m²], L [m])``: the lens area from A, B and the two
@@ -113,7 +127,6 @@ from solver._jit import CACHE, FASTMATH
 from solver.shapes import (
     _aabb_half,
     _aabb_half_cs,
-    _dir_derivs_inv,
     _grad_local,
     _powabs_d2,
     _grad_local_inv,
@@ -242,18 +255,49 @@ def _chart(tau, A, B, n1, n2, k1, k2):
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
+def _chart_g2(t, m, n, S):
+    """``_chart_g``'s (g, S g') plus S g''(t), g'' = (g'/t) ((m - 1) + (1 - 1/n) m w / (1 - w)), from
+    the same ``pow``. For m == n == 2 (an ellipse's chart) the closed forms g = sqrt(1 - t²),
+    g' = -t/g, g'' = -1/g³ with one division (1 - t² >= 1/2 on the chart's half quadrant); for
+    m == n = 3, 4 likewise one division."""
+    if m == 2.0 and n == 2.0:
+        g = math.sqrt(1.0 - t * t)
+        ig = 1.0 / g
+        d = -S * t * ig
+        return g, d, -S * ig * ig * ig
+    if m == n and (m == 3.0 or m == 4.0):
+        # n1 == n2 = 3, 4 (the seed presets): g' = -g t^(m-1) / (1 - w), g'' = -(m - 1) g t^(m-2) /
+        # (1 - w)² with m == n; w and g bit for bit as ``_chart_g`` (so the points agree with ``_chart``)
+        t2 = t * t
+        if m == 3.0:
+            tm2 = t
+            tm1 = t2
+            w = t2 * t
+            g = np.cbrt(1.0 - w)
+        else:
+            tm2 = t2
+            tm1 = t2 * t
+            w = t2 * t2
+            g = math.sqrt(math.sqrt(1.0 - w))
+        iom = 1.0 / (1.0 - w)
+        sg = S * g * iom
+        return g, -sg * tm1, -sg * (m - 1.0) * tm2 * iom
+    g, d, w, om = _chart_g(t, m, n, S)
+    dd = d / t * ((m - 1.0) + (1.0 - 1.0 / n) * m * w / om) if t > 0.0 else 0.0
+    return g, d, dd
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
 def _chart_q0_2(r, A, B, n1, n2, k1, k2):
-    """``_chart_q0`` plus the second derivative (d2x/dr2, d2y/dr2), from the same ``pow``: with
-    the curve of ``_chart_g``, g'' = (g'/t) ((m - 1) + (1 - 1/n) m w / (1 - w))."""
+    """``_chart_q0`` plus the second derivative (d2x/dr2, d2y/dr2), from the same ``pow``
+    (``_chart_g2``)."""
     if r <= 0.5:
         eta = 2.0 * r * k2
-        g, d, w, om = _chart_g(eta, n2, n1, A)
-        dd = d / eta * ((n2 - 1.0) + (1.0 - 1.0 / n1) * n2 * w / om) if eta > 0.0 else 0.0
+        g, d, dd = _chart_g2(eta, n2, n1, A)
         c = 2.0 * k2
         return A * g, B * eta, d * c, B * c, dd * c * c, 0.0
     xi = 2.0 * (1.0 - r) * k1
-    g, d, w, om = _chart_g(xi, n1, n2, B)
-    dd = d / xi * ((n1 - 1.0) + (1.0 - 1.0 / n2) * n1 * w / om) if xi > 0.0 else 0.0
+    g, d, dd = _chart_g2(xi, n1, n2, B)
     c = 2.0 * k1
     return A * xi, B * g, -c * A, -c * d, 0.0, dd * c * c
 
@@ -297,9 +341,12 @@ def _chart_inv(lx, ly, A, B, n1, n2, k1, k2):
 
 @njit(cache=CACHE, fastmath=FASTMATH)
 def _kk(n1, n2):
-    """Chart constants 2^(-1/n1), 2^(-1/n2)."""
-    k1 = math.sqrt(0.5) if n1 == 2.0 else 0.5 ** (1.0 / n1)
-    k2 = math.sqrt(0.5) if n2 == 2.0 else 0.5 ** (1.0 / n2)
+    """Chart constants 2^(-1/n1), 2^(-1/n2) (``_pow_pos``: a square root for n = 2, 4, a cube root
+    for n = 3, no ``pow``; one evaluation when n1 == n2)."""
+    k1 = math.sqrt(0.5) if n1 == 2.0 else _pow_pos(0.5, 1.0 / n1)
+    if n2 == n1:
+        return k1, k1
+    k2 = math.sqrt(0.5) if n2 == 2.0 else _pow_pos(0.5, 1.0 / n2)
     return k1, k2
 
 
@@ -332,6 +379,24 @@ def _cross_eval_t(tau, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, s
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
+def _powabs_d2_int(u, n):
+    """``solver.shapes._powabs_d2`` (|u|^n and its first two derivatives) with the exponents of the
+    seed presets written out: n = 3, 4 from |u| by multiplication, no division (the second
+    derivative n (n - 1) |u|^(n-2) directly; |u|^n and the first derivative bit for bit as
+    ``_powabs_d2``); any other n: ``_powabs_d2``."""
+    if n == 3.0:
+        au = abs(u)
+        p = au * au
+        return p * au, (3.0 * p if u > 0.0 else -3.0 * p), 6.0 * au
+    if n == 4.0:
+        au = abs(u)
+        q = au * au
+        p = q * au
+        return p * au, (4.0 * p if u > 0.0 else -4.0 * p), 12.0 * q
+    return _powabs_d2(u, n)
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
 def _cross_eval2(tau, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j):
     """f = F_j(x_i(tau)), f' and f'' = x'^T H_j x' + grad F_j . x'' (H_j diagonal in j's frame; no
     ``pow`` beyond ``_cross_eval``'s), the world point, tangent and second derivative, and the local
@@ -352,8 +417,8 @@ def _cross_eval2(tau, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj
     ay = -sj * wddx + cj * wddy
     iA = 1.0 / Aj
     iB = 1.0 / Bj
-    fu, gu, hu = _powabs_d2(px * iA, n1j)  # derivatives in u = x / A: scaled by 1/A below
-    fv, gv, hv = _powabs_d2(py * iB, n2j)
+    fu, gu, hu = _powabs_d2_int(px * iA, n1j)  # derivatives in u = x / A: scaled by 1/A below
+    fv, gv, hv = _powabs_d2_int(py * iB, n2j)
     gu *= iA
     gv *= iB
     hu *= iA * iA
@@ -361,7 +426,10 @@ def _cross_eval2(tau, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj
     df = gu * tx + gv * ty
     d2f = hu * tx * tx + hv * ty * ty + gu * ax + gv * ay
     tot = fu + fv
-    deg = (n1j * fu + n2j * fv) / tot if tot > 0.0 else 0.5 * (n1j + n2j)
+    if n1j == n2j:
+        deg = n1j
+    else:
+        deg = (n1j * fu + n2j * fv) / tot if tot > 0.0 else 0.5 * (n1j + n2j)
     return tot - 1.0, df, d2f, wx, wy, wdx, wdy, wddx, wddy, deg
 
 
@@ -396,10 +464,10 @@ def _ray_root(mx, my, ux, uy, xc, yc, c, s, A, B, n1, n2, s0, tol, max_iter):
     """Distance s >= 0 with m + s·u on the boundary of a posed convex shape, m inside.
 
     Halley's method on the convex f(s) = F(m + s u) (F' and F'' along u from the same ``pow`` as F,
-    ``_dir_derivs_inv``), safeguarded by the bracket [0, 2(A + B)] (the far end is outside because
-    |m - c| <= A + B), from s0 (s0 <= 0: from m itself). Stops at |f| <= tol or a step below
-    ``_ray_small`` (the step is applied as a free polish). Returns (s, ok); m outside (tangency
-    round-off) gives 0.
+    as ``_dir_derivs_inv`` with ``_powabs_d2_int``), safeguarded by the bracket [0, 2(A + B)] (the
+    far end is outside because |m - c| <= A + B), from s0 (s0 <= 0: from m itself). Stops at
+    |f| <= tol or a step below ``_ray_small`` (the step is applied as a free polish). Returns
+    (s, ok); m outside (tangency round-off) gives 0.
     """
     lmx, lmy = _to_local(mx, my, xc, yc, c, s)
     lux = c * ux + s * uy
@@ -412,7 +480,13 @@ def _ray_root(mx, my, ux, uy, xc, yc, c, s, A, B, n1, n2, s0, tol, max_iter):
     x = min(max(s0, 0.0), hi)
     at_m = False  # F(m) < 0 checked
     for _ in range(max_iter):
-        F, df, d2 = _dir_derivs_inv(lmx + x * lux, lmy + x * luy, lux, luy, iA, iB, n1, n2)
+        fu, g1, h1 = _powabs_d2_int((lmx + x * lux) * iA, n1)  # ``_dir_derivs_inv``, n = 3, 4 written out
+        fv, g2, h2 = _powabs_d2_int((lmy + x * luy) * iB, n2)
+        du = lux * iA
+        dv = luy * iB
+        F = fu + fv - 1.0
+        df = g1 * du + g2 * dv
+        d2 = h1 * du * du + h2 * dv * dv
         if x == 0.0:
             if F >= 0.0:
                 return 0.0, True
@@ -467,20 +541,23 @@ def _disc_disc(xi, yi, ri, xj, yj, rj, chord_point):
 def _chord_finish(ax, ay, bx, by, gx, gy, orient_by_point, xi, yi, ci, si, Ai, Bi, n1i, n2i,
                   xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter):
     """``_chord_finish_s`` without s_C: (code, overlap, nx, ny, px, py)."""
-    r = _chord_finish_s(ax, ay, bx, by, gx, gy, orient_by_point, xi, yi, ci, si, Ai, Bi, n1i, n2i,
-                        xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
+    r = _chord_finish_s(ax, ay, bx, by, gx, gy, 0.0, 0.0, 0.0, orient_by_point, xi, yi, ci, si, Ai, Bi, n1i,
+                        n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
     return r[0], r[1], r[2], r[3], r[4], r[5]
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
-def _chord_finish_s(ax, ay, bx, by, gx, gy, orient_by_point, xi, yi, ci, si, Ai, Bi, n1i, n2i,
+def _chord_finish_s(ax, ay, bx, by, gx, gy, Fg, Gx, Gy, orient_by_point, xi, yi, ci, si, Ai, Bi, n1i, n2i,
                     xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter):
     """C, D and the overlap from the crossings A, B.
 
     Normal: right normal of A -> B if ``orient_by_point`` (the arc A -> B of i, CCW, is inside j, so it
-    bulges to the right), else oriented by the centres (the paper's rule). (gx, gy) is a point of i's
-    arc used for the initial guess of C. Returns (code, overlap, nx, ny, px, py, s_C), s_C [m] the
-    distance from the chord midpoint to C along n.
+    bulges to the right), else oriented by the centres (the paper's rule). With ``orient_by_point``,
+    (gx, gy) [m] is a point of i's arc used for the initial guess of C, and Fg, (Gx, Gy) [1/m] are F_j
+    and its world gradient there: D's solve starts from F_j linearised at g,
+    F_j(m - s n) ~ Fg + G·(m - g) - s G·n = 0 (D from m itself when that s is not positive).
+    Returns (code, overlap, nx, ny, px, py, s_C), s_C [m] the distance from the chord midpoint to C
+    along n.
     """
     cx = bx - ax
     cy = by - ay
@@ -502,8 +579,16 @@ def _chord_finish_s(ax, ay, bx, by, gx, gy, orient_by_point, xi, yi, ci, si, Ai,
         if s0 <= 0.0:
             s0 = 0.1 * L
     sc, okc = _ray_root(mx, my, nx, ny, xi, yi, ci, si, Ai, Bi, n1i, n2i, s0, tol, max_iter)
-    # D from m itself: i's sagitta says nothing of j's side, and at m the bracket starts known
-    sd, okd = _ray_root(mx, my, -nx, -ny, xj, yj, cj, sj, Aj, Bj, n1j, n2j, 0.0, tol, max_iter)
+    # D: i's sagitta says nothing of j's side, but F_j and its gradient at g (inside j, near C) do;
+    # else from m itself, where the bracket starts known
+    sd0 = 0.0
+    if orient_by_point:
+        gn = Gx * nx + Gy * ny
+        if gn < 0.0:
+            sd0 = (Fg + Gx * (mx - gx) + Gy * (my - gy)) / gn
+            if not (sd0 > 0.0):
+                sd0 = 0.0
+    sd, okd = _ray_root(mx, my, -nx, -ny, xj, yj, cj, sj, Aj, Bj, n1j, n2j, sd0, tol, max_iter)
     if not (okc and okd):
         return -1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     if sc + sd <= 0.0:
@@ -512,19 +597,39 @@ def _chord_finish_s(ax, ay, bx, by, gx, gy, orient_by_point, xi, yi, ci, si, Ai,
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
-def _seed_eval(alpha, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j):
-    """i's support point along world angle alpha: F_j there, world grad F_j, local point, h_i."""
-    ux = math.cos(alpha)
-    uy = math.sin(alpha)
+def _seed_eval(ux, uy, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j):
+    """i's support point along the unit world direction u: F_j there, world grad F_j, local point, h_i."""
     lx, ly, h = _support_local(Ai, Bi, n1i, n2i, ci * ux + si * uy, -si * ux + ci * uy)
     F, Gx, Gy = _world_grad(xi + ci * lx - si * ly, yi + si * lx + ci * ly, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
     return F, Gx, Gy, lx, ly, h
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
+def _support_lower(A, B, n1, n2, dx, dy):
+    """A lower bound [m] of the support value h(d) of the centred shape, local direction (dx, dy),
+    from a shape inside it: the inscribed ellipse sqrt((A dx)² + (B dy)²) when n1, n2 >= 2
+    (|u|^n <= u² for |u| <= 1), else the vertices (±A, 0), (0, ±B): max(|A dx|, |B dy|). Equal to
+    ``_support_local``'s h (same expression) for an ellipse."""
+    ax = A * dx
+    by = B * dy
+    if n1 >= 2.0 and n2 >= 2.0:
+        return math.sqrt(ax * ax + by * by)
+    return max(abs(ax), abs(by))
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
 def _intersection_seed(alpha, check_axis, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
                        xj, yj, cj, sj, Aj, Bj, n1j, n2j):
-    """A chart parameter of i's boundary inside j, from i's support point along world angle alpha.
+    """``_intersection_seed_u`` along the world angle alpha [rad]: (cos alpha, sin alpha)."""
+    return _intersection_seed_u(math.cos(alpha), math.sin(alpha), check_axis, xi, yi, ci, si, Ai, Bi, n1i, n2i,
+                                k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _intersection_seed_u(ux, uy, check_axis, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+                         xj, yj, cj, sj, Aj, Bj, n1j, n2j):
+    """A chart parameter of i's boundary inside j, from i's support point along the unit world
+    direction u = (ux, uy) (no trigonometry: the cold solve passes the unit centre line).
 
     If that support point is not inside j, f(tau) = F_j(x_i(tau)) is minimised along i's boundary from
     it (``_descend``) until a point inside j appears; the minimiser is i's boundary point deepest into j
@@ -533,13 +638,17 @@ def _intersection_seed(alpha, check_axis, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i,
     Returns (tau, f, df, d2f, status, ux, uy): status 1 found, 0 separated by the world axis
     (ux, uy), 3 not found; f, df, d2f = f and its derivatives at tau.
     """
-    F, Gx, Gy, lx, ly, h = _seed_eval(alpha, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+    F, Gx, Gy, lx, ly, h = _seed_eval(ux, uy, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
     if check_axis and F >= 0.0:
-        ux = math.cos(alpha)
-        uy = math.sin(alpha)
-        hj = _support_local(Aj, Bj, n1j, n2j, -(cj * ux + sj * uy), -(-sj * ux + cj * uy))[2]
-        if h + hj < (xj - xi) * ux + (yj - yi) * uy:
-            return 0.0, 0.0, 0.0, 0.0, 0, ux, uy
+        vx = -(cj * ux + sj * uy)
+        vy = -(-sj * ux + cj * uy)
+        dn = (xj - xi) * ux + (yj - yi) * uy
+        # h_j >= its lower bound: the exact h_j (a cube root or a pow for n = 3, 4) only when the
+        # bound leaves the separation open
+        if h + _support_lower(Aj, Bj, n1j, n2j, vx, vy) < dn:
+            hj = _support_local(Aj, Bj, n1j, n2j, vx, vy)[2]
+            if h + hj < dn:
+                return 0.0, 0.0, 0.0, 0.0, 0, ux, uy
     # outside j: i's support point along j's inward gradient direction there is usually far closer to
     # i's deepest point into j (the common-normal fixed point); keep it while F_j decreases
     for _ in range(NORMAL_SEED_ITERS):
@@ -967,41 +1076,113 @@ def _store_axis(warm, ux, uy):
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
-def _intersection(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter, warm,
-                  seed_alpha):
-    """Robust chord geometry. Returns (code, overlap, nx, ny, px, py): 0 apart (separating axis),
-    1 contact, 3 no seed inside j found (the caller may ask the MTD), -1 failure. ``seed_alpha``: world
-    angle of the first seed direction (NaN: towards c_j). Always cold: the warm start
-    (``_warm_chord``) is tried by the dispatcher."""
+def _intersection_core(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter,
+                       seed_alpha):
+    """The cold chord solve walking i's boundary, without touching any warm data.
+
+    Returns (code, overlap, nx, ny, px, py, ta, tb, ax, ay, bx, by, s_C, ux, uy): code 0 apart with
+    the separating world axis (ux, uy), 1 contact with the crossings' chart parameters ta < tb and
+    world points A, B [m] and the distance s_C [m] from the chord midpoint to C, 3 no seed inside j
+    found, -1 failure (unused fields 0)."""
     k1i, k2i = _kk(n1i, n2i)
     cold_axis = math.isnan(seed_alpha)
-    alpha = math.atan2(yj - yi, xj - xi) if cold_axis else seed_alpha
-    t0, f0, df0, d2f0, status, ux, uy = _intersection_seed(alpha, cold_axis, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i,
-                                                     k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
-    if status == 0:
-        _store_axis(warm, ux, uy)
-        return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+    if cold_axis:  # the unit centre line, without atan2 / cos / sin
+        dx = xj - xi
+        dy = yj - yi
+        d = math.sqrt(dx * dx + dy * dy)
+        ux = dx / d if d > 0.0 else 1.0
+        uy = dy / d if d > 0.0 else 0.0
+    else:
+        ux = math.cos(seed_alpha)
+        uy = math.sin(seed_alpha)
+    t0, f0, df0, d2f0, status, ux, uy = _intersection_seed_u(ux, uy, cold_axis, xi, yi, ci, si, Ai, Bi, n1i, n2i,
+                                                             k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
     if status != 1:
-        warm[2] = float(int(warm[2]) & W_MTD)
-        return status, 0.0, 0.0, 0.0, 0.0, 0.0
+        return status, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, ux, uy
     ta, tb, ok, ax, ay, bx, by = _crossings_from_seed(t0, f0, df0, d2f0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
                                                       xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
     if not ok:
-        warm[2] = float(int(warm[2]) & W_MTD)
-        return -1, 0.0, 0.0, 0.0, 0.0, 0.0
-    _, _, gx, gy = _cross_eval(0.5 * (ta + tb), xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
-                               xj, yj, cj, sj, Aj, Bj, n1j, n2j)
-    res = _chord_finish_s(ax, ay, bx, by, gx, gy, True,
+        return -1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    gx, gy = _chart_world(0.5 * (ta + tb), xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i)
+    Fg, Ggx, Ggy = _world_grad(gx, gy, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+    res = _chord_finish_s(ax, ay, bx, by, gx, gy, Fg, Ggx, Ggy, True,
                           xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
-    if res[0] == 1:
+    return res[0], res[1], res[2], res[3], res[4], res[5], ta, tb, ax, ay, bx, by, res[6], 0.0, 0.0
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _intersection(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter, warm,
+                  seed_alpha):
+    """Robust chord geometry walking i's boundary. Returns (code, overlap, nx, ny, px, py): 0 apart
+    (separating axis), 1 contact, 3 no seed inside j found (the caller may ask the MTD), -1 failure.
+    ``seed_alpha``: world angle of the first seed direction (NaN: towards c_j). Always cold: the warm
+    start (``_warm_chord``) is tried by the dispatcher."""
+    r = _intersection_core(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter,
+                           seed_alpha)
+    code = r[0]
+    if code == 0 and r[13] * r[13] + r[14] * r[14] > 0.0:
+        _store_axis(warm, r[13], r[14])
+    elif code == 1:
+        ta = r[6]
         f4 = math.floor(ta / 4.0) * 4.0
         warm[0] = ta - f4
-        warm[1] = tb - f4
+        warm[1] = r[7] - f4
         warm[2] = float(int(warm[2]) | W_TAU)
-        _store_chord(warm, ax, ay, bx, by, res[6], res[1] - res[6], xi, yi, ci, si)
+        _store_chord(warm, r[8], r[9], r[10], r[11], r[12], r[1] - r[12], xi, yi, ci, si)
     else:
         warm[2] = float(int(warm[2]) & W_MTD)
-    return res[0], res[1], res[2], res[3], res[4], res[5]
+    return code, r[1], r[2], r[3], r[4], r[5]
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _walk_rank(n1, n2):
+    """Cost rank of walking a boundary with exponents (n1, n2): 0 ellipse or disc (n1 == n2 == 2, the
+    chart needs one sqrt, F_j at its points no ``pow``), 1 integer or half-integer n1 == n2
+    (cube-root / square-root chains), 2 any other shape (a ``pow`` per chart point)."""
+    if n1 == 2.0 and n2 == 2.0:
+        return 0
+    if n1 == n2 and 2.0 * n1 == math.floor(2.0 * n1):
+        return 1
+    return 2
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _intersection_cold(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter, warm):
+    """The cold ``intersection`` solve of the dispatcher, walking the cheaper boundary.
+
+    When j's boundary is cheaper to walk (``_walk_rank``; ties keep i) the pair (j, i) is solved and
+    mapped back: the same overlap and point as ``_intersection`` of (j, i) bit for bit, the normal
+    negated. The warm data are stored in (i, j) terms, as an unswapped solve would: A is (j, i)'s B and
+    B its A (i's boundary, CCW, enters j at A), both in i's local frame; s_C is (j, i)'s s_D and s_D its
+    s_C; a separating axis is negated; ``W_TAU`` is cleared (the taus would be j's chart parameters).
+    Returns (code, overlap, nx, ny, px, py) as ``_intersection``."""
+    swap = _walk_rank(n1j, n2j) < _walk_rank(n1i, n2i)
+    # the walked particle w and the other o; one call site of the solve for both orders
+    xw, yw, cw, sw, Aw, Bw, n1w, n2w = xi, yi, ci, si, Ai, Bi, n1i, n2i
+    xo, yo, co, so, Ao, Bo, n1o, n2o = xj, yj, cj, sj, Aj, Bj, n1j, n2j
+    if swap:
+        xw, yw, cw, sw, Aw, Bw, n1w, n2w = xj, yj, cj, sj, Aj, Bj, n1j, n2j
+        xo, yo, co, so, Ao, Bo, n1o, n2o = xi, yi, ci, si, Ai, Bi, n1i, n2i
+    r = _intersection_core(xw, yw, cw, sw, Aw, Bw, n1w, n2w, xo, yo, co, so, Ao, Bo, n1o, n2o, tol, max_iter,
+                           math.nan)
+    code = r[0]
+    sg = -1.0 if swap else 1.0
+    if code == 0 and r[13] * r[13] + r[14] * r[14] > 0.0:
+        _store_axis(warm, sg * r[13], sg * r[14])
+    elif code == 1:
+        if swap:
+            warm[2] = float(int(warm[2]) & W_MTD)
+            _store_chord(warm, r[10], r[11], r[8], r[9], r[1] - r[12], r[12], xi, yi, ci, si)
+        else:
+            ta = r[6]
+            f4 = math.floor(ta / 4.0) * 4.0
+            warm[0] = ta - f4
+            warm[1] = r[7] - f4
+            warm[2] = float(int(warm[2]) | W_TAU)
+            _store_chord(warm, r[8], r[9], r[10], r[11], r[12], r[1] - r[12], xi, yi, ci, si)
+    else:
+        warm[2] = float(int(warm[2]) & W_MTD)
+    return code, r[1], sg * r[2], sg * r[3], r[4], r[5]
 
 
 # ------------------------------------------------------------------------------------- MTD
@@ -1323,8 +1504,16 @@ def _pp_contact_cs(xi, yi, thi, ci, si, Ai, Bi, n1i, n2i, xj, yj, thj, cj, sj, A
         else:
             mi = max(n1i, n2i)
             mj = max(n1j, n2j)
-            hxi, hyi = _aabb_half_cs(ci, si, Ai, Bi, mi, mi)
-            hxj, hyj = _aabb_half_cs(cj, sj, Aj, Bj, mj, mj)
+            # lower bounds of the half-widths first (``_support_lower``: no pow, exact for an
+            # ellipse); the exact ones (a cube root or a pow each for n = 3, 4) only when the bounds
+            # leave a separation open, so that the test rejects exactly the pairs it rejected before
+            hxi = _support_lower(Ai, Bi, mi, mi, ci, -si)
+            hyi = _support_lower(Ai, Bi, mi, mi, si, ci)
+            hxj = _support_lower(Aj, Bj, mj, mj, cj, -sj)
+            hyj = _support_lower(Aj, Bj, mj, mj, sj, cj)
+            if not (abs(dx) < hxi + hxj and abs(dy) < hyi + hyj):
+                hxi, hyi = _aabb_half_cs(ci, si, Ai, Bi, mi, mi)
+                hxj, hyj = _aabb_half_cs(cj, sj, Aj, Bj, mj, mj)
         if abs(dx) >= hxi + hxj or abs(dy) >= hyi + hyj:
             warm[2] = 0.0
             return 0, 0.0, 0.0, 0.0, 0.0, 0.0
@@ -1343,8 +1532,8 @@ def _pp_contact_cs(xi, yi, thi, ci, si, Ai, Bi, n1i, n2i, xj, yj, thj, cj, sj, A
         if r2[0] == 0 or r2[0] == 3:
             return 0, 0.0, 0.0, 0.0, 0.0, 0.0
         return r2
-    res = _intersection(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter,
-                        warm, nan)
+    res = _intersection_cold(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter,
+                             warm)
     if res[0] == 0 or res[0] == 1:
         return res
     if not allow_fb:
