@@ -85,6 +85,7 @@ _RADIUS_SCAN = 128
 POW_FAST_MAX = 64.0
 _ONE_THIRD = 1.0 / 3.0
 _TWO_THIRDS = 2.0 / 3.0
+_FOUR_THIRDS = 4.0 / 3.0
 
 
 # ----------------------------------------------------------------------------------------------- kernels
@@ -120,7 +121,8 @@ def _pow_pos(a, e):
     """a^e for a >= 0 and a real exponent e, without ``pow`` when 4e is an integer in [0, POW_FAST_MAX].
 
     e = k + j/4 (integer n: n, n - 1; half-integers; the 1/2, 1/4, 3/4 roots of n = 2, 4): a^k by
-    squaring times sqrt(a) and/or sqrt(sqrt(a)); e = 1/3, 2/3 (the roots of n = 3): ``cbrt``.
+    squaring times sqrt(a) and/or sqrt(sqrt(a)); e = 1/3, 2/3 (the roots of n = 3) and 4/3 (the
+    support exponent q of n = 4): ``cbrt``.
     Agrees with ``a ** e`` to a few ulp (tests/test_fastpaths.py). Any other exponent: one ``pow``.
     """
     if e == 2.0:  # the common n - 1 of n = 3 (and n of discs), without the quarter dispatch
@@ -134,6 +136,8 @@ def _pow_pos(a, e):
     if e == _TWO_THIRDS:  # 1/q of the n = 3 support function (q = 3/2)
         c = np.cbrt(a)
         return c * c
+    if e == _FOUR_THIRDS:  # q of the n = 4 support function (maize and wheat seeds' blocks)
+        return a * np.cbrt(a)
     t = 4.0 * e
     if 0.0 <= t <= POW_FAST_MAX:
         k = int(t)

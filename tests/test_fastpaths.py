@@ -45,19 +45,26 @@ def test_pow_pos_quarter_exponents_match_math_pow():
     assert worst <= 1e-14
 
 
-def test_pow_pos_cube_roots_match_math_pow():
-    """1/3 and 2/3 (the chart and support roots of n = 3) go through cbrt: the same values to 5e-15
-    (pow raises to the float nearest 1/3, 1.9e-17 off (3.7e-17 for 2/3), so it drifts from the
-    true root by that times |ln a|: up to 2.6e-15 at a = 1e-30; cbrt is the closer one)."""
+def test_pow_pos_cube_roots_match_the_exact_power():
+    """1/3 and 2/3 (the chart and support roots of n = 3) and 4/3 (n = 4's support exponent) go
+    through cbrt. Against the exact a^(p/3) (decimal arithmetic, 60 digits) they are within 1e-15
+    (measured: 3.8e-16, 7.7e-16, 4.6e-16), closer than pow, which raises to the float nearest p/3
+    and so drifts from the true power by that error times |ln a| (5e-15 at a = 1e-30 for 4/3)."""
+    from decimal import Decimal, getcontext
+
+    getcontext().prec = 60
     rng = np.random.default_rng(RNG_SEED + 2)
-    for e in (1.0 / 3.0, 2.0 / 3.0):
+    for p in (1, 2, 4):
+        e = p / 3.0
         for x in np.concatenate([10.0 ** rng.uniform(-30, 3, 60), rng.uniform(0.0, 1.0, 60), [0.0, 1.0]]):
-            assert _pow_pos(x, e) == pytest.approx(math.pow(x, e), rel=5e-15, abs=0.0)
+            exact = Decimal(float(x)) ** (Decimal(p) / 3)
+            got = Decimal(_pow_pos(float(x), e))
+            assert abs(got - exact) <= Decimal("1e-15") * exact
 
 
 def test_pow_pos_other_exponents_are_pow():
     rng = np.random.default_rng(RNG_SEED + 1)
-    for e in (0.3, _off(1.0 / 3.0), 2.3, _off(3.0), 17.0, 16.5, 40.0):
+    for e in (0.3, _off(1.0 / 3.0), _off(4.0 / 3.0), 2.3, _off(3.0), 17.0, 16.5, 40.0):
         for x in 10.0 ** rng.uniform(-5, 2, 20):
             assert _pow_pos(x, e) == pytest.approx(math.pow(x, e), rel=1e-15, abs=0.0)
 
