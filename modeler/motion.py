@@ -18,10 +18,13 @@ The largest radius wins; no circle is an error asking for ``center = [x, y]``.
 
 Cells per revolution (``[report] cells = "auto"``): the wheel's primitives (circles about the centre
 excluded) are grouped by a rotation-invariant signature (kind, length, distance of the start, middle
-and end points from the centre, radius for arcs). A group of m >= 2 members whose angular
+and end points from the centre, radius for arcs, and the handedness: the tangential extent from the
+end nearer the centre to the farther one, so that the mirrored walls of a pocket are two groups). A group of m >= 2 members whose angular
 positions about the centre are equally spaced by 2π/m is an m-fold repeated feature. The cell count
-is the m that accounts for the most primitives (ties: the larger m) — a cell pocket drawn with k
-primitives contributes k groups of n members, the rim arcs between the cells one more.
+is the m that accounts for the most primitives (ties: the m of more distinct features, then the
+larger m) — a cell pocket drawn with k primitives contributes k groups of n members, the rim arcs
+between the cells one more. (Radial side walls half a pitch apart form one evenly spaced group of
+2n: it ties with the rim and bottom arcs' n, and those are two features.)
 """
 
 from __future__ import annotations
@@ -138,8 +141,18 @@ def count_cells(primitives, center) -> int | None:
                 and p.end - p.start >= 2 * math.pi - 1e-9:
             continue  # a full circle about the centre repeats at every angle
         pts = [np.asarray(p.point_at(u), dtype=float) for u in (0.0, 0.5, 1.0)]
-        r = sorted([float(np.hypot(*(q - c))) for q in (pts[0], pts[2])])
-        sig = np.array([float(p.length), r[0], r[1], float(np.hypot(*(pts[1] - c))), radius])
+        ends = sorted(((float(np.hypot(*(q - c))), k) for k, q in ((0, pts[0]), (1, pts[2]))))
+        r = [ends[0][0], ends[1][0]]
+        # handedness: the tangential extent from the end nearer the centre to the farther one, as
+        # seen from the middle point; a pocket's left and right walls are mirror images with the
+        # same lengths and radii, and only this term (of opposite signs) tells them apart
+        near, far = pts[2 * ends[0][1]], pts[2 * ends[1][1]]
+        mid = pts[1] - c
+        rm = float(np.hypot(*mid))
+        hand = float(mid[0] * (far - near)[1] - mid[1] * (far - near)[0]) / rm if rm > 0 else 0.0
+        if r[1] - r[0] <= SIGNATURE_TOL:
+            hand = 0.0  # both ends as far from the centre (a rim arc): no nearer end to start from
+        sig = np.array([float(p.length), r[0], r[1], float(np.hypot(*(pts[1] - c))), radius, hand])
         feats.append((kind, sig, _angle(pts[1], c)))
     groups: list[list] = []
     for kind, sig, ang in feats:
@@ -150,6 +163,7 @@ def count_cells(primitives, center) -> int | None:
         else:
             groups.append([kind, sig, [ang]])
     votes: Counter = Counter()
+    nfeat: Counter = Counter()
     for _, _, angles in groups:
         m = len(angles)
         if m < 2:
@@ -158,6 +172,7 @@ def count_cells(primitives, center) -> int | None:
         gaps = np.diff(np.concatenate([a, [a[0] + 2 * math.pi]]))
         if np.all(np.abs(gaps - 2 * math.pi / m) <= SPACING_TOL):
             votes[m] += m
+            nfeat[m] += 1
     if not votes:
         return None
-    return max(votes, key=lambda m: (votes[m], m))
+    return max(votes, key=lambda m: (votes[m], nfeat[m], m))

@@ -97,9 +97,12 @@ def test_explicit_centre(tmp_path):
     assert model.part_center[0].tolist() == [0.01, -0.02]
 
 
-@pytest.mark.parametrize("n_cells", [8, 13])
-def test_cells_auto_counts_the_pockets(tmp_path, n_cells):
-    _, info = compiled(tmp_path, n_cells=n_cells, cell_half_deg=4.0)
+@pytest.mark.parametrize("n_cells,half_deg", [(8, 4.0), (13, 4.0), (8, 11.25), (16, 5.625)])
+def test_cells_auto_counts_the_pockets(tmp_path, n_cells, half_deg):
+    """Half-angles of a quarter pitch (11.25 deg of 45, 5.625 of 22.5) put every side wall half a
+    pitch from the next: the mirrored left and right walls then look like one 2n-fold feature
+    unless their handedness tells them apart."""
+    _, info = compiled(tmp_path, n_cells=n_cells, cell_half_deg=half_deg)
     assert info.cells == n_cells
     assert info.wheel_part == "wheel" and info.wheel_rpm == 30.0
 
