@@ -869,70 +869,74 @@ SAMPLES = {
     "outer_cell_wheel_a.dxf": (make_outer_cell_wheel, {}),
     "outer_cell_wheel_b.dxf": (make_outer_cell_wheel, {"wheel_diameter": 140.0}),
     # the Ø 100 mm outer-fill wheel with pockets for maize (10.7 x 7.1 mm kernels, 0.85-1.15 x in
-    # size), a kernel standing radially, one per pocket, wholly inside it: 8.6 mm wide passes the
-    # widest kernel (8.1 mm) upright but not two side by side (2 x 6.0 mm) nor one lying; 12.5 mm
-    # deep holds the longest kernel (12.3 mm), so a seated kernel never reaches the brush or the
-    # casing, and a second one on top of the shortest seated kernel (9.1 mm) is at most 3.4 mm
-    # in, less than half, so the brush wipes it off. The pocket is oblong (flat bottom) with
-    # 1 mm corners: the kernel's blocky end (n = 3) sits flat on the bottom, and its corners
-    # (radius of curvature 1.85-2.5 mm) are rounder than the pocket's, so each corner touches the
-    # bottom and the wall, never the corner arc along its length. (The default corner radius,
-    # 2.15 mm, matched the kernel's own corner and the engine stopped on a deep overlap there at
-    # t = 0.96 s.) The 30 mm outlet gives a kernel 190 ms at 0.157 m/s rim speed to drop clear
-    # of its pocket (a 12 mm fall takes 50 ms) before the outlet's far edge arrives.
+    # size), a kernel LYING in each pocket, its long axis along the rim: 13 mm along the rim holds
+    # the longest kernel (12.3 mm) and not two (2 x 9.1 mm); 7.5 mm deep, about the mean width,
+    # so a lying kernel stands out at most 0.6 mm (the widest, 8.1 mm), inside the 1 mm casing
+    # clearance, and 7.5 + 1 mm of radial room is shorter than the shortest kernel (9.1 mm): none
+    # passes the casing standing, and no second kernel fits on a seated one (2 x 6.0 mm). 1 mm
+    # bottom corners, sharper than the kernel's (1.85-2.5 mm), as on the earlier standing-kernel
+    # pocket (matching corners stopped the engine on a deep overlap). The throat is 75 mm wide
+    # instead of 40 mm: kernels arch across a narrow throat and the pockets run empty under the
+    # arch (40 mm: seed 1 counted 4 kernels in 3 s, seed 2 15; 60 mm: 13 and 15 here, but 3 with
+    # seed 1 on the Ø 140 mm wheel, whose flatter top arched; 75 mm: 15 and 16, and 16 and 13 on
+    # Ø 140 mm). The 30 mm outlet gives a kernel 190 ms at 0.157 m/s rim speed to drop clear of
+    # its pocket (a 7.5 mm fall takes 40 ms). (Pockets 8.6 x 12.5 mm for a standing kernel
+    # counted 4 and 6 kernels with seeds 1 and 2: kernels lying on the rim seldom stood up.)
     "outer_cell_wheel_maize.dxf": (make_outer_cell_wheel, {"cell_shape": "oblong",
-                                                           "cell_width": 8.6,
-                                                           "cell_depth": 12.5,
+                                                           "cell_width": 13.0,
+                                                           "cell_depth": 7.5,
                                                            "cell_corner": 1.0,
+                                                           "throat_width": 75.0,
                                                            "outlet_width": 30.0}),
-    # the Ø 100 mm outer-fill wheel with pockets for wheat (6.9 x 3.3 mm grains), for a scene whose
-    # brush is compliant (samples/outer_cell_wheat.toml): 16 oblong pockets 4.4 x 8.2 mm, a grain
-    # standing radially, wholly inside (8.2 mm > the longest grain, 8.0 mm at 1.15 x); 4.4 mm wide
-    # passes one grain but not two side by side, and the 5.4 mm mouth (0.5 mm fillets) keeps a lying
-    # grain (6.9 mm) out. The brush tip is 0.3 mm above the rim instead of 1.5 mm, so that a grain
-    # still standing out of its pocket bends the compliant bristles at the tip and is pressed into
-    # its pocket or wiped off there; the casing clearance is 2.5 mm instead of 1 mm, still narrower
-    # than the narrowest grain (2.8 mm at 0.85 x), so that a grain the brush has let through
-    # standing out by up to 2.5 mm passes under the casing's leading corner (the throat wall's
-    # foot) instead of being locked there. Every run with the 1 mm casing stopped sooner or later
-    # on a grain locked at that corner (0.25-2.6 s), and one of three with 2 mm (2.0 s); a rigid
-    # brush locked a grain at the brush tip in every pocket tried, 4.2-4.8 x 8.2 mm
-    # (samples/README.md and BENCHMARKS.md).
+    # the Ø 100 mm outer-fill wheel with pockets for wheat (6.9 x 3.3 mm grains, 0.85-1.15 x in
+    # size), for a scene whose brush is compliant (samples/outer_cell_wheat.toml): 16 oblong pockets
+    # for a grain LYING along the rim, 8.4 x 3.8 mm with 0.5 mm corners and rim fillets: 8.4 mm holds
+    # the longest grain (8.0 mm) and not two (2 x 5.9 mm), 3.8 mm holds the widest (3.8 mm) wholly.
+    # The casing clearance is the default 1 mm, so the 4.8 mm of radial room under the casing is
+    # shorter than the shortest grain (5.9 mm) and narrower than two grains stacked (2 x 2.8 mm):
+    # one grain per pocket, lying. The brush tip is 0.3 mm above the rim, so that a grain standing
+    # out of its pocket bends the compliant bristles and is pressed into the pocket or wiped off.
+    # The throat is 60 mm wide (the default is 40 mm), as on the Ø 140 mm wheat wheel, where 40 mm
+    # exposes only 1.5 pockets of the rim and pockets left the throat empty (QFI 56 % and 60 %);
+    # here 40 mm and 60 mm sowed alike (seeds 1, 2: 14 and 11 grains against 13 and 15).
+    # (With a 2.5 mm casing clearance, 8.4 x 3.5 mm pockets carried grains standing or two to a
+    # pocket and 18 of 500 jammed, most at the outlet's upstream edge; 8.4 x 4.0 mm with 1.5 mm
+    # jammed 12. Pockets 4.4 x 8.2 mm for a standing grain counted 3 grains in 3 s.)
     "outer_cell_wheel_wheat.dxf": (make_outer_cell_wheel, {"cell_shape": "oblong",
-                                                           "cell_width": 4.4,
-                                                           "cell_depth": 8.2,
+                                                           "cell_width": 8.4,
+                                                           "cell_depth": 3.8,
                                                            "cell_corner": 0.5,
                                                            "cell_fillet": 0.5,
-                                                           "brush_clearance": 0.3,
-                                                           "housing_clearance": 2.5}),
+                                                           "throat_width": 60.0,
+                                                           "brush_clearance": 0.3}),
     # variant b (Ø 140 mm) with the maize pockets of outer_cell_wheel_maize.dxf: the same 16
-    # oblong pockets 8.6 x 12.5 mm with 1 mm corners and the same 30 mm outlet, only the wheel is
-    # larger. 16 pockets, as outer_cell_wheel_b keeps the 16 of outer_cell_wheel_a, so that at
-    # equal rpm the theoretical spacing is the same and only the rim speed (0.22 m/s at 30 r/min)
-    # and the pocket pitch (27.5 mm) differ: the paper's fig-12 comparison of wheel diameters. The
-    # 30 mm outlet still gives a kernel 136 ms to drop clear of its pocket (a 12 mm fall takes
-    # 50 ms) before the outlet's far edge arrives.
+    # oblong pockets 13 x 7.5 mm for a lying kernel with 1 mm corners, the same 75 mm throat and
+    # 30 mm outlet, only the wheel is larger. 16 pockets, as outer_cell_wheel_b keeps the 16 of
+    # outer_cell_wheel_a, so that at equal rpm the theoretical spacing is the same and only the
+    # rim speed (0.22 m/s at 30 r/min) and the pocket pitch (27.5 mm) differ: the paper's fig-12
+    # comparison of wheel diameters. The 30 mm outlet still gives a kernel 136 ms to drop clear
+    # of its pocket (a 7.5 mm fall takes 40 ms) before the outlet's far edge arrives.
     "outer_cell_wheel_b_maize.dxf": (make_outer_cell_wheel, {"wheel_diameter": 140.0,
                                                              "cell_shape": "oblong",
-                                                             "cell_width": 8.6,
-                                                             "cell_depth": 12.5,
+                                                             "cell_width": 13.0,
+                                                             "cell_depth": 7.5,
                                                              "cell_corner": 1.0,
+                                                             "throat_width": 75.0,
                                                              "outlet_width": 30.0}),
-    # variant b (Ø 140 mm) with the wheat pockets, brush tip and casing clearance of
-    # outer_cell_wheel_wheat.dxf (for a compliant brush, samples/outer_cell_b_wheat.toml): 16
-    # oblong pockets 4.4 x 8.2 mm with 0.5 mm corners and fillets, brush tip 0.3 mm above the rim,
-    # casing clearance 2.5 mm (below the narrowest grain, 2.8 mm). 16 pockets as on
-    # outer_cell_wheel_b, for the same reason as the maize variant above. Its scene sets the
-    # wheat-brush kn to 200 N/m (with 93.7 N/m its seed 1 locked a grain lying flat on the rim at
-    # the casing's leading corner, t = 0.34 s); that corner still stops some random seeds (seed 3).
+    # variant b (Ø 140 mm) with the wheat pockets and brush tip of outer_cell_wheel_wheat.dxf (for
+    # a compliant brush, samples/outer_cell_b_wheat.toml): 16 oblong pockets 8.4 x 3.8 mm for a
+    # lying grain with 0.5 mm corners and fillets, brush tip 0.3 mm above the rim, casing clearance
+    # 1 mm, 60 mm throat (50 deg of this rim; a 40 mm throat exposed 33 deg, 1.5 pockets, and left
+    # pockets empty). 16 pockets as on outer_cell_wheel_b, for the same reason as the maize variant
+    # above.
     "outer_cell_wheel_b_wheat.dxf": (make_outer_cell_wheel, {"wheel_diameter": 140.0,
                                                              "cell_shape": "oblong",
-                                                             "cell_width": 4.4,
-                                                             "cell_depth": 8.2,
+                                                             "cell_width": 8.4,
+                                                             "cell_depth": 3.8,
                                                              "cell_corner": 0.5,
                                                              "cell_fillet": 0.5,
-                                                             "brush_clearance": 0.3,
-                                                             "housing_clearance": 2.5}),
+                                                             "throat_width": 60.0,
+                                                             "brush_clearance": 0.3}),
 }
 
 
