@@ -1123,15 +1123,21 @@ def _intersection(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j,
     if code == 0 and r[13] * r[13] + r[14] * r[14] > 0.0:
         _store_axis(warm, r[13], r[14])
     elif code == 1:
-        ta = r[6]
-        f4 = math.floor(ta / 4.0) * 4.0
-        warm[0] = ta - f4
-        warm[1] = r[7] - f4
-        warm[2] = float(int(warm[2]) | W_TAU)
-        _store_chord(warm, r[8], r[9], r[10], r[11], r[12], r[1] - r[12], xi, yi, ci, si)
+        _store_walk(warm, r[6], r[7], r[8], r[9], r[10], r[11], r[12], r[1], xi, yi, ci, si)
     else:
         warm[2] = float(int(warm[2]) & W_MTD)
     return code, r[1], r[2], r[3], r[4], r[5]
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _store_walk(warm, ta, tb, ax, ay, bx, by, s_c, overlap, xi, yi, ci, si):
+    """Warm data of a cold solve that walked i: the crossings' chart parameters (``W_TAU``), then
+    the chord (``_store_chord``: A, B [m], s_C and s_D = overlap - s_C [m])."""
+    f4 = math.floor(ta / 4.0) * 4.0
+    warm[0] = ta - f4
+    warm[1] = tb - f4
+    warm[2] = float(int(warm[2]) | W_TAU)
+    _store_chord(warm, ax, ay, bx, by, s_c, overlap - s_c, xi, yi, ci, si)
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
@@ -1174,12 +1180,7 @@ def _intersection_cold(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj,
             warm[2] = float(int(warm[2]) & W_MTD)
             _store_chord(warm, r[10], r[11], r[8], r[9], r[1] - r[12], r[12], xi, yi, ci, si)
         else:
-            ta = r[6]
-            f4 = math.floor(ta / 4.0) * 4.0
-            warm[0] = ta - f4
-            warm[1] = r[7] - f4
-            warm[2] = float(int(warm[2]) | W_TAU)
-            _store_chord(warm, r[8], r[9], r[10], r[11], r[12], r[1] - r[12], xi, yi, ci, si)
+            _store_walk(warm, r[6], r[7], r[8], r[9], r[10], r[11], r[12], r[1], xi, yi, ci, si)
     else:
         warm[2] = float(int(warm[2]) & W_MTD)
     return code, r[1], sg * r[2], sg * r[3], r[4], r[5]

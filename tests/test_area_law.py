@@ -422,21 +422,29 @@ def test_arc_cap_area_and_its_gradient(k):
     assert g[2] == pytest.approx(torque, rel=1e-4, abs=1e-6 * L * max(shape[:2]))
 
 
-def test_undamped_seeds_in_a_drum_energy_both_laws():
-    """Three seeds (a disc, an ellipse, an n = 4 block) bouncing inside a circular drum
-    (R = 12 mm, one full-circle arc wall, concave side), e = 1, mu = 0, gravity on, 0.05 s. Under
-    NORMAL_AREA the drum uses the arc area law; energy = kinetic + m g y + contact potentials
-    (the drum's from shapely)."""
-    pos = [[-0.004, -0.004], [0.004, 0.0], [0.0, 0.0055]]
+DRUMS = {  # three seeds (a disc, an ellipse, an n = 4 block) inside a closed curved wall
+    "drum": ([(WALL_ARC, 0.0, 0.0, 0.012, 0.0, 2.0 * np.pi)],
+             [[-0.004, -0.004], [0.004, 0.0], [0.0, 0.0055]]),
+    "elliptic drum": ([(WALL_ELLIPSE_ARC, 0.0, 0.0, 0.016, 0.0, 0.625, 0.0, 2.0 * np.pi)],
+                      [[-0.006, -0.003], [0.006, 0.0], [0.0, 0.004]]),
+}
+
+
+@pytest.mark.parametrize("name", list(DRUMS))
+def test_undamped_seeds_in_a_drum_energy_both_laws(name):
+    """Three seeds bouncing inside a circular drum (R = 12 mm) or an elliptic one (32 x 20 mm),
+    one full-curve wall (concave side), e = 1, mu = 0, gravity on, 0.05 s. Under NORMAL_AREA the
+    drum uses the arc / elliptic-arc area law; energy = kinetic + m g y + contact potentials (the
+    drum's from shapely)."""
+    walls, pos = DRUMS[name]
     vel = [[0.3, -0.4], [-0.2, 0.35], [0.25, 0.1]]
     shape = np.array([[0.0025, 0.0025, 2.0, 2.0], [0.003, 0.0017, 2.0, 2.0], [0.0028, 0.0018, 4.0, 4.0]])
-    walls = [(WALL_ARC, 0.0, 0.0, 0.012, 0.0, 2.0 * np.pi)]
     out = {}
     for law in (NORMAL_LINEAR, NORMAL_AREA):
         out[law] = _drift(law, pos, vel, shape, [0.3, 1.0, 2.0], np.zeros(3), walls=walls, dt=1e-6,
                           duration=0.05, out=5e-4, gravity=(0.0, -9.81))
         assert out[law][2].counters["wall_contacts_max"] >= 1
-    print(f"\ndrum: linear |CD| max {out[0][0]:.3e} end {out[0][1]:+.3e}; "
+    print(f"\n{name}: linear |CD| max {out[0][0]:.3e} end {out[0][1]:+.3e}; "
           f"area max {out[2][0]:.3e} end {out[2][1]:+.3e}")
     assert out[NORMAL_AREA][0] < 0.01
 
@@ -524,20 +532,3 @@ def test_ellipse_cap_area_and_its_gradient(k):
     assert np.allclose(g[:2], L * n, rtol=0, atol=2e-6 * L)
     torque = (m[0] - pose[0]) * L * n[1] - (m[1] - pose[1]) * L * n[0]
     assert g[2] == pytest.approx(torque, rel=1e-4, abs=1e-6 * L * max(shape[:2]))
-
-
-def test_undamped_seeds_in_an_elliptic_drum_energy_both_laws():
-    """Three seeds bouncing inside an elliptic drum (32 x 20 mm, one full elliptic-arc wall),
-    e = 1, mu = 0, gravity on, 0.05 s: the elliptic-arc area law conserves energy."""
-    pos = [[-0.006, -0.003], [0.006, 0.0], [0.0, 0.004]]
-    vel = [[0.3, -0.4], [-0.2, 0.35], [0.25, 0.1]]
-    shape = np.array([[0.0025, 0.0025, 2.0, 2.0], [0.003, 0.0017, 2.0, 2.0], [0.0028, 0.0018, 4.0, 4.0]])
-    walls = [(WALL_ELLIPSE_ARC, 0.0, 0.0, 0.016, 0.0, 0.625, 0.0, 2.0 * np.pi)]
-    out = {}
-    for law in (NORMAL_LINEAR, NORMAL_AREA):
-        out[law] = _drift(law, pos, vel, shape, [0.3, 1.0, 2.0], np.zeros(3), walls=walls, dt=1e-6,
-                          duration=0.05, out=5e-4, gravity=(0.0, -9.81))
-        assert out[law][2].counters["wall_contacts_max"] >= 1
-    print(f"\nelliptic drum: linear |CD| max {out[0][0]:.3e} end {out[0][1]:+.3e}; "
-          f"area max {out[2][0]:.3e} end {out[2][1]:+.3e}")
-    assert out[NORMAL_AREA][0] < 0.01
