@@ -837,6 +837,13 @@ def make_inner_cell_meter(
 # --------------------------------------------------------------------------------------------
 # the committed samples
 
+# The outer-fill wheels' pockets, throat and brush for maize and wheat: one dict each, so that the
+# Ø 100 and Ø 140 mm variants (the fig-12 diameter comparison) differ only in the wheel diameter.
+_MAIZE_POCKETS = {"cell_shape": "oblong", "cell_width": 13.0, "cell_depth": 7.5, "cell_corner": 1.0,
+                  "throat_width": 75.0, "outlet_width": 30.0}
+_WHEAT_POCKETS = {"cell_shape": "oblong", "cell_width": 8.4, "cell_depth": 3.8, "cell_corner": 0.5,
+                  "cell_fillet": 0.5, "throat_width": 60.0, "brush_clearance": 0.3}
+
 SAMPLES = {
     "inner_cell_meter.dxf": (make_inner_cell_meter, {}),
     # the same drum with slots sized for maize (10.7 x 7.1 mm kernels, 0.85-1.15 x in size,
@@ -882,12 +889,7 @@ SAMPLES = {
     # Ø 140 mm). The 30 mm outlet gives a kernel 190 ms at 0.157 m/s rim speed to drop clear of
     # its pocket (a 7.5 mm fall takes 40 ms). (Pockets 8.6 x 12.5 mm for a standing kernel
     # counted 4 and 6 kernels with seeds 1 and 2: kernels lying on the rim seldom stood up.)
-    "outer_cell_wheel_maize.dxf": (make_outer_cell_wheel, {"cell_shape": "oblong",
-                                                           "cell_width": 13.0,
-                                                           "cell_depth": 7.5,
-                                                           "cell_corner": 1.0,
-                                                           "throat_width": 75.0,
-                                                           "outlet_width": 30.0}),
+    "outer_cell_wheel_maize.dxf": (make_outer_cell_wheel, dict(_MAIZE_POCKETS)),
     # the Ø 100 mm outer-fill wheel with pockets for wheat (6.9 x 3.3 mm grains, 0.85-1.15 x in
     # size), for a scene whose brush is compliant (samples/outer_cell_wheat.toml): 16 oblong pockets
     # for a grain LYING along the rim, 8.4 x 3.8 mm with 0.5 mm corners and rim fillets: 8.4 mm holds
@@ -902,13 +904,7 @@ SAMPLES = {
     # (With a 2.5 mm casing clearance, 8.4 x 3.5 mm pockets carried grains standing or two to a
     # pocket and 18 of 500 jammed, most at the outlet's upstream edge; 8.4 x 4.0 mm with 1.5 mm
     # jammed 12. Pockets 4.4 x 8.2 mm for a standing grain counted 3 grains in 3 s.)
-    "outer_cell_wheel_wheat.dxf": (make_outer_cell_wheel, {"cell_shape": "oblong",
-                                                           "cell_width": 8.4,
-                                                           "cell_depth": 3.8,
-                                                           "cell_corner": 0.5,
-                                                           "cell_fillet": 0.5,
-                                                           "throat_width": 60.0,
-                                                           "brush_clearance": 0.3}),
+    "outer_cell_wheel_wheat.dxf": (make_outer_cell_wheel, dict(_WHEAT_POCKETS)),
     # variant b (Ø 140 mm) with the maize pockets of outer_cell_wheel_maize.dxf: the same 16
     # oblong pockets 13 x 7.5 mm for a lying kernel with 1 mm corners, the same 75 mm throat and
     # 30 mm outlet, only the wheel is larger. 16 pockets, as outer_cell_wheel_b keeps the 16 of
@@ -916,27 +912,14 @@ SAMPLES = {
     # rim speed (0.22 m/s at 30 r/min) and the pocket pitch (27.5 mm) differ: the paper's fig-12
     # comparison of wheel diameters. The 30 mm outlet still gives a kernel 136 ms to drop clear
     # of its pocket (a 7.5 mm fall takes 40 ms) before the outlet's far edge arrives.
-    "outer_cell_wheel_b_maize.dxf": (make_outer_cell_wheel, {"wheel_diameter": 140.0,
-                                                             "cell_shape": "oblong",
-                                                             "cell_width": 13.0,
-                                                             "cell_depth": 7.5,
-                                                             "cell_corner": 1.0,
-                                                             "throat_width": 75.0,
-                                                             "outlet_width": 30.0}),
+    "outer_cell_wheel_b_maize.dxf": (make_outer_cell_wheel, {"wheel_diameter": 140.0, **_MAIZE_POCKETS}),
     # variant b (Ø 140 mm) with the wheat pockets and brush tip of outer_cell_wheel_wheat.dxf (for
     # a compliant brush, samples/outer_cell_b_wheat.toml): 16 oblong pockets 8.4 x 3.8 mm for a
     # lying grain with 0.5 mm corners and fillets, brush tip 0.3 mm above the rim, casing clearance
     # 1 mm, 60 mm throat (50 deg of this rim; a 40 mm throat exposed 33 deg, 1.5 pockets, and left
     # pockets empty). 16 pockets as on outer_cell_wheel_b, for the same reason as the maize variant
     # above.
-    "outer_cell_wheel_b_wheat.dxf": (make_outer_cell_wheel, {"wheel_diameter": 140.0,
-                                                             "cell_shape": "oblong",
-                                                             "cell_width": 8.4,
-                                                             "cell_depth": 3.8,
-                                                             "cell_corner": 0.5,
-                                                             "cell_fillet": 0.5,
-                                                             "throat_width": 60.0,
-                                                             "brush_clearance": 0.3}),
+    "outer_cell_wheel_b_wheat.dxf": (make_outer_cell_wheel, {"wheel_diameter": 140.0, **_WHEAT_POCKETS}),
 }
 
 
