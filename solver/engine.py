@@ -877,11 +877,17 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
         why = ""
         if hint and code in (FAIL_DEEP_PAIR, FAIL_DEEP_WALL, FAIL_TUNNEL):
             names = tuple(setup.model.part_names)
-            parts = [names[p] if p < len(names) else f"part {p}" for p in touched_parts(i, lists)]
+            idx = touched_parts(i, lists)
+            parts = [names[p] if p < len(names) else f"part {p}" for p in idx]
+            moving = [name for p, name in zip(idx, parts) if setup.pmoving[p]]
             if len(parts) >= 2:
                 why = (f" (caught between {parts[0]!r} and {parts[1]!r}: a gap of the drawing "
                        f"narrower than the seed there; [run] on_jam = \"remove\" takes such seeds "
                        f"out as jammed and goes on)")
+            elif moving:
+                why = (f" (pressed against the moving part {moving[0]!r}, likely by other seeds: a "
+                       f"jam, unless dt is too large or the stiffness too low for these speeds; "
+                       f"[run] on_jam = \"remove\" takes such seeds out as jammed and goes on)")
         if code == FAIL_NAN:
             return (f"seed {oid}: non-finite position or velocity at t = {t:.6g} s"
                     + (" (dt too large or stiffness too low/high for this scene)" if hint else ""))

@@ -62,6 +62,20 @@ def test_a_jam_stops_the_run_by_default():
     assert result.jams == ()
 
 
+def test_a_seed_pressed_against_a_moving_part_alone_is_named_as_a_likely_jam():
+    """Two discs in a row between the piston and the casing (moved to x = 3 R): the first one
+    touches only the moving piston and the other disc, so the stop (the discs' overlap) names the
+    piston and on_jam rather than only the time step."""
+    model = _piston([0.0], free=(2.0 * R, 0.0), on_jam="stop")
+    params = model.wall_params.copy()
+    params[0, [0, 2]] = 3.0 * R
+    result = simulate(_with(model, wall_params=params), checkpoint_every_frame=False)
+    assert result.status == "failed"
+    assert result.message.startswith("seeds 0 and 1: overlap")   # the two discs squeezed together
+    assert "(pressed against the moving part 'piston', likely by other seeds" in result.message
+    assert 'on_jam = "remove"' in result.message
+
+
 def test_remove_takes_the_jammed_seed_out_logs_it_and_finishes():
     result, frames = _run(_piston([0.0]))
     assert result.status == "finished", result.message
