@@ -6,7 +6,9 @@ study) spends most of its step here, so this loop keeps only what a disc pair ne
 distance, the analytic overlap, normal and chord midpoint, the dashpot coefficient cached per list
 entry, the tangential spring and (when the scene has it) rolling resistance. Per-seed values are
 read once per row, forces on seed i are summed in registers and written once per row, and the
-alive test of j comes after the distance test. It computes the same numbers as the general loop
+alive test of j comes after the distance test. Row, entry and neighbour indices are unsigned
+(uint64): Numba wraps a signed index around when it is negative, and skipping that on every array
+access measured 12 % of this loop (42.3 -> 37.2 ns per seed, the dense pile of `bench speed`). It computes the same numbers as the general loop
 (the same formulas in the same order; `tests/test_disc_pairs.py` checks it against `_pair_rows`).
 
 Arrays as in `forces._pair_rows`: pos, vel (n, 2) [m], [m/s]; om (n,) [rad/s]; rb (n,) disc
@@ -20,6 +22,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from solver._jit import CACHE, FASTMATH
@@ -40,9 +43,10 @@ def _disc_rows(lo, hi, pos, vel, om, rb, mass, inertia, mat, alive, minsemi, sta
     bad_i = -1
     bad_j = -1
     bad_d = 0.0
-    for i in range(lo, hi):
-        e0 = start[i]
-        e1 = start[i + 1]
+    one = np.uint64(1)
+    for i in range(np.uint64(lo), np.uint64(hi)):
+        e0 = np.uint64(start[i])
+        e1 = np.uint64(start[i + one])
         if alive[i] == 0:
             for e in range(e0, e1):
                 ecode[e] = 0
@@ -60,7 +64,7 @@ def _disc_rows(lo, hi, pos, vel, om, rb, mass, inertia, mat, alive, minsemi, sta
         fyi = 0.0
         tqi = 0.0
         for e in range(e0, e1):
-            j = nj[e]
+            j = np.uint64(nj[e])
             dx = pos[j, 0] - xi
             dy = pos[j, 1] - yi
             d2 = dx * dx + dy * dy
@@ -136,8 +140,8 @@ def _disc_rows(lo, hi, pos, vel, om, rb, mass, inertia, mat, alive, minsemi, sta
             if delta > deep_frac * lim:
                 code = 4
                 if bad_i < 0:
-                    bad_i = i
-                    bad_j = j
+                    bad_i = int(i)
+                    bad_j = int(j)
                     bad_d = delta
             ecode[e] = code
         if direct:

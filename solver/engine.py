@@ -188,7 +188,7 @@ def _advance_range(lo, hi, commit, PT, WL, WG, PR, TB, fpar, ipar, hist_dt, gx, 
     bad = 0
     bad_i = -1
     bad_w = -1
-    for i in range(lo, hi):
+    for i in range(np.uint64(lo), np.uint64(hi)):
         if alive[i] == 0:
             pos_prev[i, 0] = pos[i, 0]
             pos_prev[i, 1] = pos[i, 1]

@@ -87,7 +87,7 @@ def _predict_range(lo, hi, dt, pos, vel, frc, inv_m, alive, xnew, pos_ref,
     """x(t + dt) into xnew (n, 2) [m] for lo <= i < hi; returns the largest squared displacement
     [m^2] since the last build, in the world frame and in the frame of every moving part."""
     dmax = 0.0
-    for i in range(lo, hi):
+    for i in range(np.uint64(lo), np.uint64(hi)):
         if alive[i] == 0:
             xnew[i, 0] = pos[i, 0]
             xnew[i, 1] = pos[i, 1]
@@ -106,7 +106,7 @@ def _kick_predict_range(lo, hi, dt, pos, vel, om, frc, trq, inv_m, inv_i, alive,
     as `_kick_range` followed by `_predict_range`, so chunking never changes a bit)."""
     hdt = 0.5 * dt
     dmax = 0.0
-    for i in range(lo, hi):
+    for i in range(np.uint64(lo), np.uint64(hi)):
         if alive[i] == 0:
             xnew[i, 0] = pos[i, 0]
             xnew[i, 1] = pos[i, 1]
@@ -175,7 +175,7 @@ def _predict_par(n, nblk, blk, dt, pos, vel, frc, inv_m, alive, xnew, pos_ref,
 def _commit_range(lo, hi, dt, pos, th, vel, om, frc, trq, inv_m, inv_i, alive, xnew, pos_prev):
     """First kick and drift: v, w to the half step, x = xnew (bitwise the predicted value), theta."""
     hdt = 0.5 * dt
-    for i in range(lo, hi):
+    for i in range(np.uint64(lo), np.uint64(hi)):
         pos_prev[i, 0] = pos[i, 0]
         pos_prev[i, 1] = pos[i, 1]
         if alive[i] == 0:
@@ -201,7 +201,7 @@ def _commit_par(n, nblk, dt, pos, th, vel, om, frc, trq, inv_m, inv_i, alive, xn
 def _kick_range(lo, hi, dt, vel, om, frc, trq, inv_m, inv_i, alive):
     """Second kick: v(t + dt) = v(t + dt/2) + dt/2 F(t + dt)/m, same for w."""
     hdt = 0.5 * dt
-    for i in range(lo, hi):
+    for i in range(np.uint64(lo), np.uint64(hi)):
         if alive[i] == 0:
             continue
         vel[i, 0] = vel[i, 0] + hdt * frc[i, 0] * inv_m[i]

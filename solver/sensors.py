@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from solver._jit import CACHE, FASTMATH
@@ -69,7 +70,7 @@ def _end_of_step(n, t0, dt, pos, th, vel, om, pos_prev, alive, ids, rm_reason, d
     """
     S = sensor_line.shape[0]
     ecap = events.shape[0]
-    for i in range(n):
+    for i in range(np.uint64(n)):
         if alive[i] == 0:
             continue
         x = pos[i, 0]
