@@ -8,13 +8,15 @@ entry, the tangential spring and (when the scene has it) rolling resistance. Per
 read once per row, forces on seed i are summed in registers and written once per row, and the
 alive test of j comes after the distance test. Row, entry and neighbour indices are unsigned
 (uint64): Numba wraps a signed index around when it is negative, and skipping that on every array
-access measured 12 % of this loop (42.3 -> 37.2 ns per seed, the dense pile of `bench speed`). It computes the same numbers as the general loop
-(the same formulas in the same order; `tests/test_disc_pairs.py` checks it against `_pair_rows`).
+access measured 12 % of this loop (42.3 -> 37.2 ns per seed, the dense pile of `bench speed`). It
+computes the same numbers as the general loop (the same formulas in the same order;
+`tests/test_disc_pairs.py` checks it against `_pair_rows`).
 
 Arrays as in `forces._pair_rows`: pos, vel (n, 2) [m], [m/s]; om (n,) [rad/s]; rb (n,) disc
 radius [m]; mass, inertia (n,) [kg], [kg m^2]; mat (n,) material index; alive (n,) uint8;
 minsemi (n,) [m]; start (n + 1,), nj (cap,) the half neighbour list; hist (cap, 2) [m] tangential
-springs; warm (cap, WARM_SIZE), column 0 the cached c_n [N s/m]; ef (cap, 5), ecode (cap,) int8;
+springs (`forces.tangential_spring`: the signed length in column 0); warm (cap, WARM_SIZE), column 0
+the cached c_n [N s/m]; ef (cap, 5), ecode (cap,) int8;
 frc (n, 2) [N], trq (n,) [N m]; kn, kt, zeta, mu, mur (M, M) pair tables.
 """
 
@@ -26,7 +28,7 @@ import numpy as np
 from numba import njit
 
 from solver._jit import CACHE, FASTMATH
-from solver.forces import rolling_torque, tangential_force
+from solver.forces import rolling_torque, tangential_spring
 
 __all__ = ["_disc_rows"]
 
@@ -102,12 +104,10 @@ def _disc_rows(lo, hi, pos, vel, om, rb, mass, inertia, mat, alive, minsemi, sta
                 cn = 2.0 * zeta[ma, mb] * math.sqrt(k * (mi * mj / (mi + mj)))
                 warm[e, 0] = cn
             fn = k * delta + cn * vn
-            vtx = vrx - vn * nx
-            vty = vry - vn * ny
-            ftx, fty, ux, uy = tangential_force(hist[e, 0], hist[e, 1], nx, ny, vtx, vty, hist_dt,
-                                                kt[ma, mb], 0.5 * cn, mu[ma, mb], fn)
-            hist[e, 0] = ux
-            hist[e, 1] = uy
+            ftx, fty, us = tangential_spring(hist[e, 0], hist[e, 1], nx, ny, vrx, vry, hist_dt,
+                                             kt[ma, mb], 0.5 * cn, mu[ma, mb], fn)
+            hist[e, 0] = us
+            hist[e, 1] = 0.0
             fx = -fn * nx + ftx
             fy = -fn * ny + fty
             ti = rix * fy - riy * fx

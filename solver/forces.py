@@ -104,6 +104,7 @@ __all__ = [
     "disc_lens",
     "area_pair_force",
     "tangential_force",
+    "tangential_spring",
     "rolling_torque",
 ]
 
@@ -289,6 +290,41 @@ def tangential_force(ux, uy, nx, ny, vtx, vty, dt, kt, ct, mu, fn):
             ux = 0.0
             uy = 0.0
     return ftx, fty, ux, uy
+
+
+@njit(cache=CACHE, fastmath=FASTMATH, inline="always")
+def tangential_spring(s, legacy_y, nx, ny, vrx, vry, dt, kt, ct, mu, fn):
+    """`tangential_force` for a pair contact whose spring is kept as a scalar.
+
+    In 2D the tangent plane is the line t = (-n_y, n_x), so a spring that `tangential_force` would
+    turn into it with its length kept, sign(u . t)|u| t, is s t with s its signed length: the
+    same law (as long as the normal turns by less than 90 degrees in a step) without the sqrt of
+    the turn or the vector arithmetic, which measured 12 % of the lean disc loop.
+
+    .. math:: s \\leftarrow s + (v_r\\cdot t)\\,dt,\\quad F_t = (-k_t s - c_t\\,v_r\\cdot t)\\,t,
+              \\quad |F_t| \\le \\mu F_n
+
+    Args:
+        s: signed spring length [m] along t from the previous step; legacy_y: the second column of
+        the pair's history row, 0.0 for a scalar spring (a run directory written before the scalar
+        form kept the world vector (u_x, u_y) there: it is turned into s on first use);
+        nx, ny: current unit normal; vrx, vry: relative velocity of i with respect to j at the
+        contact [m/s] (its normal part drops out); dt: [s] increment time (0: evaluate without
+        advancing the spring); kt [N/m]; ct [N s/m]; mu [-]; fn: normal force [N] (negative
+        values are treated as 0).
+    Returns:
+        (ftx, fty, s): tangential force on i [N] and the updated spring [m].
+    """
+    if legacy_y != 0.0:
+        s = math.copysign(math.sqrt(s * s + legacy_y * legacy_y), legacy_y * nx - s * ny)
+    vts = nx * vry - ny * vrx
+    s += vts * dt
+    ft = -kt * s - ct * vts
+    fmax = mu * fn if fn > 0.0 else 0.0
+    if abs(ft) > fmax:
+        ft = math.copysign(fmax, ft)
+        s = -(ft + ct * vts) / kt if kt > 0.0 else 0.0
+    return -ft * ny, ft * nx, s
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
@@ -580,7 +616,8 @@ def _pair_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
     frc (n, 2) [N] / trq (n,) [N m] at once. direct = False (prange blocks, each owning its rows):
     they are written per entry to ef (cap, 5) [F_x on i N, F_y on i N, torque on i N m, torque
     on j N m, overlap m] for the serial `_gather_pairs`. Always: ecode (cap,) int8 CODE_*, the
-    tangential springs hist (cap, 2) [m] and the narrow-phase warm starts warm (cap, WARM_SIZE).
+    tangential springs hist (cap, 2) [m] (the signed length along t = (-n_y, n_x) in column 0,
+    column 1 zero: `tangential_spring`) and the narrow-phase warm starts warm (cap, WARM_SIZE).
     aabb (n, 4): box half-widths [m] and cos, sin of each non-disc seed's angle (pass 1).
     Discs (A = B, n1 = n2 = 2) use the analytic path (overlap r_i + r_j - d, normal along the
     centre line, point = the midpoint of the chord of the two circles) and cache their
@@ -712,12 +749,10 @@ def _pair_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
                 mi = mass[i]
                 mj = mass[j]
                 fn, cn = normal_force(law, delta, vn, kn[ma, mb], zeta[ma, mb], mi * mj / (mi + mj))
-            vtx = vrx - vn * nx
-            vty = vry - vn * ny
-            ftx, fty, ux, uy = tangential_force(hist[e, 0], hist[e, 1], nx, ny, vtx, vty, hist_dt,
-                                                kt[ma, mb], 0.5 * cn, mu[ma, mb], fn)
-            hist[e, 0] = ux
-            hist[e, 1] = uy
+            ftx, fty, us = tangential_spring(hist[e, 0], hist[e, 1], nx, ny, vrx, vry, hist_dt,
+                                             kt[ma, mb], 0.5 * cn, mu[ma, mb], fn)
+            hist[e, 0] = us
+            hist[e, 1] = 0.0
             fx = -fn * nx + ftx
             fy = -fn * ny + fty
             ti = rix * fy - riy * fx

@@ -43,14 +43,19 @@ def _lists(pos, r, alive, cap=4000):
     return out, cnt
 
 
+@pytest.mark.parametrize("legacy", [False, True])
 @pytest.mark.parametrize("has_roll", [False, True])
 @pytest.mark.parametrize("direct", [True, False])
-def test_lean_disc_loop_matches_the_general_loop(direct, has_roll):
+def test_lean_disc_loop_matches_the_general_loop(direct, has_roll, legacy):
     pos, vel, om, r, mass, inertia, mat, alive = _packing()
     n = len(r)
     (start, nj, hist0, warm0), cnt = _lists(pos, r, alive)
     rng = np.random.default_rng(9)
-    hist0[:cnt] = rng.normal(0, 2e-5, (cnt, 2))  # springs carried from an earlier step
+    # springs carried from an earlier step: scalar, or world vectors as run directories before the
+    # scalar form kept them
+    hist0[:cnt, 0] = rng.normal(0, 2e-5, cnt)
+    if legacy:
+        hist0[:cnt, 1] = rng.normal(0, 2e-5, cnt)
     kn = np.array([[1e4, 2e4], [2e4, 3e4]])
     kt = 2.0 / 7.0 * kn
     zeta = np.array([[0.2, 0.3], [0.3, 0.1]])
@@ -82,6 +87,7 @@ def test_lean_disc_loop_matches_the_general_loop(direct, has_roll):
     assert np.array_equal(cg, cl) and set(np.unique(cl)) == {0, 1, 4}
     assert np.array_equal(fg, fl) and np.array_equal(tg, tl)
     assert np.array_equal(hg, hl) and np.array_equal(wg, wl)
+    assert not hl[:, 1].any()  # springs are scalars after the step
     if not direct:
         assert np.array_equal(eg, el)
     assert np.abs(tg).max() > 1e-6  # torques are not trivially zero
@@ -114,3 +120,36 @@ def test_tangential_spring_is_rotated_with_its_length_kept_then_limited():
     # a spring exactly along the normal has no tangential part: it is dropped
     ftx, fty, ux, uy = tangential_force(1e-5, 0.0, 1.0, 0.0, 0.0, 0.0, 1e-5, 3e3, 0.0, 0.5, 1.0)
     assert (ux, uy, ftx, fty) == (0.0, 0.0, 0.0, 0.0)
+
+
+def test_scalar_spring_is_the_turned_vector_spring():
+    """`tangential_spring` (the pair loops' scalar spring s along t = (-n_y, n_x)) against
+    `tangential_force` (the world vector turned into the new tangent plane with its length kept):
+    the same force and the same spring, s t = u, for a spring tangent to the last step's normal
+    and a normal turned by up to 60 degrees, slipping or not, forward and backward; and a spring
+    stored as a vector (older run directories) is taken as sign(u . t)|u|."""
+    from solver.forces import tangential_force, tangential_spring
+
+    rng = np.random.default_rng(11)
+    slips = 0
+    for _ in range(400):
+        a0 = rng.uniform(0, 2 * np.pi)
+        a = a0 + rng.uniform(-np.pi / 3, np.pi / 3)
+        t0 = np.array([-np.sin(a0), np.cos(a0)])
+        n = np.array([np.cos(a), np.sin(a)])
+        t = np.array([-n[1], n[0]])
+        s0 = rng.normal(0, 1e-5)
+        u = s0 * t0
+        vr = rng.normal(0, 0.01, 2)
+        vt = vr - (vr @ n) * n
+        kt, ct, mu, fn, dt = 3e3, 0.02, 0.4, rng.uniform(-0.01, 0.05), 1e-5
+        fv = tangential_force(u[0], u[1], n[0], n[1], vt[0], vt[1], dt, kt, ct, mu, fn)
+        fs = tangential_spring(s0, 0.0, n[0], n[1], vr[0], vr[1], dt, kt, ct, mu, fn)
+        assert np.allclose(fs[:2], fv[:2], rtol=1e-12, atol=1e-18)
+        assert np.allclose(fs[2] * t, fv[2:], rtol=1e-12, atol=1e-20)
+        slips += np.hypot(*fs[:2]) >= mu * max(fn, 0.0) * (1 - 1e-12)
+        # the vector form of the same spring, read from an older history row
+        if abs(u[1]) > 0.0:
+            fl = tangential_spring(u[0], u[1], n[0], n[1], vr[0], vr[1], dt, kt, ct, mu, fn)
+            assert np.allclose(fl, fs, rtol=1e-12, atol=1e-20)
+    assert 50 < slips < 350  # both branches of the Coulomb limit were taken
