@@ -37,7 +37,8 @@ Kernels (``@njit``; scalar in, scalar tuple out, no allocation) for ``engine``, 
 - ``_powabs(u, n) -> |u|^n`` (``n == 2`` avoids ``pow``; so does any n with 4n integer, via ``_pow_pos``)
 - ``_pow_pos(a, e) -> a^e`` for ``a >= 0``: repeated squaring and square roots when ``4e`` is an integer
   ``<= POW_FAST_MAX`` (integer and half-integer n, and the exponents n - 1, 1/n, n/(n-1) that derive from
-  them where they are quarter-integers), else one ``pow``. Used by every kernel below.
+  them where they are quarter-integers), else ``solver.fastpow._fast_pow`` (table-driven, short
+  latency, a few ulp). Used by every kernel below.
 - ``_F_local(lx, ly, A, B, n1, n2) -> F``; ``_F(x, y, xc, yc, th, A, B, n1, n2) -> F`` (world point)
 - ``_inside(x, y, xc, yc, th, A, B, n1, n2) -> bool`` (``F < 0``)
 - ``_grad_local(lx, ly, A, B, n1, n2) -> (F, Fx, Fy)`` (local gradient); ``_grad_local_inv`` takes 1/A, 1/B
@@ -58,6 +59,7 @@ import numpy as np
 from numba import njit
 
 from solver._jit import CACHE, FASTMATH
+from solver.fastpow import _fast_pow
 
 __all__ = [
     "area",
@@ -123,7 +125,9 @@ def _pow_pos(a, e):
     e = k + j/4 (integer n: n, n - 1; half-integers; the 1/2, 1/4, 3/4 roots of n = 2, 4): a^k by
     squaring times sqrt(a) and/or sqrt(sqrt(a)); e = 1/3, 2/3 (the roots of n = 3) and 4/3 (the
     support exponent q of n = 4): ``cbrt``.
-    Agrees with ``a ** e`` to a few ulp (tests/test_fastpaths.py). Any other exponent: one ``pow``.
+    Agrees with ``a ** e`` to a few ulp (tests/test_fastpaths.py). Any other exponent:
+    ``solver.fastpow._fast_pow`` (a few ulp, about half the latency of libm's ``pow``; it falls back
+    to ``pow`` itself for a = 0, subnormal or non-finite a, |e| > 64; tests/test_fastpow.py).
     """
     if e == 2.0:  # the common n - 1 of n = 3 (and n of discs), without the quarter dispatch
         return a * a
@@ -143,7 +147,7 @@ def _pow_pos(a, e):
         k = int(t)
         if k == t:
             return _pow_quarter(a, k)
-    return a**e
+    return _fast_pow(a, e)
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
