@@ -113,7 +113,7 @@ from solver.model import NORMAL_AREA, NORMAL_HERTZ, NORMAL_LINEAR, Model
 from solver.motion import _part_pose, prepare_motion
 from solver.sensors import EV_COLS, _end_of_step
 from solver.shapes import _aabb_half_cs
-from solver.walls import wall_joints
+from solver.walls import JOINT_MAX, wall_joints
 from solver.state import (COUNTER_NAMES, N_COUNTERS, STATUS_ALIVE, STATUS_JAMMED,
                           STATUS_LEFT_DOMAIN, STATUS_REMOVED_SENSOR, STATUS_UNBORN, WARM_SIZE, Frame,
                           Lists, Live, Result)
@@ -570,11 +570,16 @@ class _Setup:
         self.skin = SKIN_FRACTION * rbmax
         ginfo, gstart, gwall = build_wall_grid(wall_kind, wall_params, wall_part, P,
                                                rbmax + self.skin, 2.0 * rbmax + self.skin)
-        # wall ends shared by two walls of a part (polyline vertices): the joint rule of _wall_rows
-        wall_joint = np.zeros((0, 2), dtype=np.int64)
+        # wall ends shared by walls of a part (polyline vertices, CAD T-joints): the joint rule of
+        # _wall_rows; per end and neighbour ((neighbour * 2 + its end) << 3) | flags, or -1
+        wall_joint = np.full((0, 2, JOINT_MAX), -1, dtype=np.int64)
         if W:
-            joint, smooth = wall_joints(wall_kind, wall_params, wall_part)
-            wall_joint = np.where(joint >= 0, 2 * joint + smooth, -1).astype(np.int64)
+            try:
+                joint, jend, jflag = wall_joints(wall_kind, wall_params, wall_part)
+            except ValueError as exc:
+                raise SolverError(f"Model walls: {exc}") from None
+            wall_joint = np.where(joint >= 0, ((2 * joint + jend) << 3) | jflag,
+                                  -1).astype(np.int64)
         # compliant parts (brushes, flaps): their contacts skip the deep-overlap / tunnelling watchdogs
         wc = m.wall_compliant
         wall_compliant = (np.zeros(W, dtype=np.uint8) if wc is None

@@ -382,7 +382,8 @@ except Exception:  # noqa: BLE001 - missing or mid-edit module: fall back to the
         return -1, 0.0, 1.0, 0.0, 0.0, 0.0
 
 try:  # pragma: no cover
-    from solver.walls import _wall_contact
+    from solver.walls import (JOINT_SMOOTH, ZONE_BEYOND_BOTH, ZONE_WRONG_SELF, _joint_zone,
+                              _wall_contact, _wall_end)
 
     HAVE_WALL_CONTACT = True
 except Exception:  # noqa: BLE001
@@ -391,6 +392,18 @@ except Exception:  # noqa: BLE001
     @njit(cache=False, fastmath=FASTMATH)
     def _wall_contact(x, y, th, A, B, n1, n2, kind, params, tol, max_iter, warm):
         return -1, 0.0, 1.0, 0.0, 0.0, 0.0
+
+    JOINT_SMOOTH = 1
+    ZONE_BEYOND_BOTH = 1
+    ZONE_WRONG_SELF = 2
+
+    @njit(cache=False, fastmath=FASTMATH)
+    def _joint_zone(kind, params, kind2, params2, flags, x, y):
+        return -1
+
+    @njit(cache=False, fastmath=FASTMATH)
+    def _wall_end(kind, params, end):
+        return params[0], params[1]
 
 EXT_CACHE = CACHE and HAVE_PP_CONTACT and HAVE_WALL_CONTACT
 
@@ -849,12 +862,17 @@ def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
     rotated back. The wall velocity at the contact point, v_w = v_off + w x (p - c - offset),
     enters the relative velocity. Updates wcode (cap,) CODE_*, whist (cap, 3) (spring [m, m] and
     the side of the wall the centre is on, for the tunnelling check) and wwarm (cap, 4).
-    Joints (wall_joint (W, 2) int64: 2 x the wall sharing that end + 1 if the joint is smooth,
-    or -1; `solver.walls.wall_joints`): a particle's wall contacts are found first for all its
-    entries, then a vertex contact at a shared end is dropped when the other wall has a face
-    contact with the particle (its face carries the seed there) or a vertex contact at the same
-    joint and a lower index, and of two face contacts whose full-curve chords both reach past the
-    same smooth joint the shallower is dropped (both span the same overlap); then the forces.
+    Joints (wall_joint (W, 2, JOINT_MAX) int64: per wall end every wall sharing it,
+    ((neighbour * 2 + its end) << 3) | `solver.walls.wall_joints` flags, padded with -1): a
+    particle's wall contacts are found first for all its entries, then the joint rule (module
+    docstring of `solver.walls`, "Joints") over every neighbour: (a) at a sharp joint whose wedge
+    the seed centre is outside of, a contact at the joint of a wall on whose curve's wedge side the
+    centre lies is dropped when the neighbour has a contact (it pushes from the wrong side); then,
+    among the survivors of (a), (b) a vertex contact at a shared end is dropped when a neighbour
+    has a face contact with the particle or a vertex contact at the same joint and a lower index,
+    (c) of two face contacts whose full-curve chords both reach past the same smooth joint, or the
+    same sharp joint with the centre beyond both curves, the deeper resp. the shallower is dropped;
+    then the forces.
     wall_compliant (W,) uint8: 1 for a wall of a compliant part (brush, flap), whose overlap is
     the bristles' deflection: its contacts never set CODE_DEEP or CODE_TUNNEL (same force law).
     Returns (contacts, fallbacks, failures, power of the parts on the particles W,
@@ -873,9 +891,13 @@ def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
             maxe = wstart[i + 1] - wstart[i]
     # per entry of the current particle: code, delta, n (part frame), point (part frame), vertex end
     # (-1 face / no contact, 0 first end, 1 last end), and for a face contact the wall ends its
-    # full-curve chord reaches past (-1 none, 0 first, 1 last, 2 both), then the seed's pose in the
-    # wall's part frame (cos, sin of the part angle, x, y, theta) for the force pass
-    gs = np.empty((max(maxe, 1), 13))
+    # full-curve chord reaches past (-1 none, 0 first, 1 last, 2 both; -1 for the disc fast paths),
+    # then the seed's pose in the wall's part frame (cos, sin of the part angle, x, y, theta) for
+    # the force pass, the joint ends the contact concerns (as column 7; a vertex contact: its end; a
+    # disc's face: the ends inside the disc) and its state in the joint rule (1 kept, 0 not a
+    # contact or dropped by rule (a), -1 dropped by rules (b) / (c))
+    gs = np.empty((max(maxe, 1), 15))
+    KJ = wall_joint.shape[2]
     for i in range(lo, hi):
         e0 = wstart[i]
         e1 = wstart[i + 1]
@@ -980,47 +1002,102 @@ def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
             gs[k, 10] = lx
             gs[k, 11] = ly
             gs[k, 12] = lth
-        # the joint rule (wall_joint[w, end] = 2 * neighbour + smooth, or -1): drop a vertex contact
-        # that a neighbour's face (or a lower-index neighbour's vertex at the same joint) covers, and
-        # of two face contacts whose chords both reach past the same smooth joint the shallower
-        # (ties: the higher index); face contacts elsewhere on the two walls are separate contacts
-        for k in range(e1 - e0):
-            if gs[k, 0] <= 0.0:
+            reach = strad if vend < 0.0 else vend
+            if code > 0 and vend < 0.0 and isdisc[i] != 0 and kind <= 1:
+                # a disc's face contact concerns a joined end lying inside the disc (its full-curve
+                # chord reaches past that end)
+                r2 = rb[i] * rb[i]
+                for end in range(2):
+                    if wall_joint[w, end, 0] < 0:
+                        continue
+                    qx, qy = _wall_end(kind, wall_params[w], end)
+                    if (qx - lx) * (qx - lx) + (qy - ly) * (qy - ly) < r2:
+                        reach = float(end) if reach < 0.0 else 2.0
+            gs[k, 13] = reach
+            gs[k, 14] = 1.0 if code > 0 else 0.0
+        # the joint rule over every neighbour (wall_joint[w, end, j] = ((w2 * 2 + e2) << 3) | flags,
+        # -1 padding; solver.walls "Joints"): (a) at a sharp joint, the centre outside the wedge,
+        # a contact at the joint of the wall whose curve has the centre on its wedge side is dropped
+        # when the neighbour has a contact (it pushes from the wrong side); among the survivors of
+        # (a): (b) a vertex contact is dropped when a neighbour at that end has a face contact, or a
+        # vertex contact at the same joint and a lower index; (c) of two face contacts whose chords
+        # both reach past a smooth joint, or a sharp joint with the centre beyond both curves, the
+        # shallower resp. the deeper is dropped (ties: the higher index)
+        nk = e1 - e0
+        for k in range(nk):
+            if gs[k, 0] <= 0.0 or gs[k, 13] < 0.0:
+                continue
+            w = ww[e0 + k]
+            for end in range(2):
+                if gs[k, 13] != 2.0 and gs[k, 13] != end:
+                    continue
+                for j in range(KJ):
+                    v = wall_joint[w, end, j]
+                    if v < 0:
+                        break
+                    fl = v & 7
+                    if fl & JOINT_SMOOTH:
+                        continue
+                    w2 = v >> 4
+                    for k2 in range(nk):
+                        if ww[e0 + k2] == w2 and gs[k2, 0] > 0.0:
+                            z = _joint_zone(wall_kind[w], wall_params[w], wall_kind[w2],
+                                            wall_params[w2], fl, gs[k, 10], gs[k, 11])
+                            if z == ZONE_WRONG_SELF:
+                                gs[k, 14] = 0.0
+                            break
+        for k in range(nk):
+            if gs[k, 14] == 0.0:
                 continue
             w = ww[e0 + k]
             if gs[k, 6] >= 0.0:
-                v = wall_joint[w, int(gs[k, 6])]
-                if v < 0:
-                    continue
-                w2 = v >> 1
-                for k2 in range(e1 - e0):
-                    if ww[e0 + k2] != w2 or gs[k2, 0] <= 0.0:
-                        continue
-                    if gs[k2, 6] < 0.0:
-                        gs[k, 0] = 0.0
-                    elif w2 < w and (wall_joint[w2, int(gs[k2, 6])] >> 1) == w:
-                        gs[k, 0] = 0.0
-                    break
-            elif gs[k, 7] >= 0.0:
-                for end in range(2):
-                    if gs[k, 7] != 2.0 and gs[k, 7] != end:
-                        continue
-                    v = wall_joint[w, end]
-                    if v < 0 or (v & 1) == 0:
-                        continue
-                    w2 = v >> 1
-                    for k2 in range(e1 - e0):
-                        if ww[e0 + k2] != w2 or gs[k2, 0] <= 0.0 or gs[k2, 6] >= 0.0 or gs[k2, 7] < 0.0:
-                            continue
-                        # k2's chord must reach past its end at this same joint
-                        reach = False
-                        for e2 in range(2):
-                            if ((gs[k2, 7] == 2.0 or gs[k2, 7] == e2) and wall_joint[w2, e2] >= 0
-                                    and (wall_joint[w2, e2] >> 1) == w):
-                                reach = True
-                        if reach and (gs[k2, 1] > gs[k, 1] or (gs[k2, 1] == gs[k, 1] and w2 < w)):
-                            gs[k, 0] = 0.0
+                end = int(gs[k, 6])
+                for j in range(KJ):
+                    v = wall_joint[w, end, j]
+                    if v < 0:
                         break
+                    w2 = v >> 4
+                    e2 = (v >> 3) & 1
+                    for k2 in range(nk):
+                        if ww[e0 + k2] != w2 or gs[k2, 14] == 0.0:
+                            continue
+                        if gs[k2, 6] < 0.0 or (gs[k2, 6] == e2 and w2 < w):
+                            gs[k, 14] = -1.0
+                        break
+            elif gs[k, 13] >= 0.0:
+                for end in range(2):
+                    if gs[k, 13] != 2.0 and gs[k, 13] != end:
+                        continue
+                    for j in range(KJ):
+                        v = wall_joint[w, end, j]
+                        if v < 0:
+                            break
+                        fl = v & 7
+                        w2 = v >> 4
+                        e2 = (v >> 3) & 1
+                        smooth = (fl & JOINT_SMOOTH) != 0
+                        if smooth and gs[k, 7] < 0.0:
+                            continue  # the smooth rule is the chord rule of the general path
+                        for k2 in range(nk):
+                            if ww[e0 + k2] != w2 or gs[k2, 14] == 0.0:
+                                continue
+                            col = 7 if smooth else 13
+                            if gs[k2, 6] < 0.0 and (gs[k2, col] == 2.0 or gs[k2, col] == e2):
+                                tie = gs[k2, 1] == gs[k, 1] and w2 < w
+                                if smooth:
+                                    drop = gs[k2, 1] > gs[k, 1] or tie
+                                elif _joint_zone(wall_kind[w], wall_params[w], wall_kind[w2],
+                                                 wall_params[w2], fl, gs[k, 10],
+                                                 gs[k, 11]) == ZONE_BEYOND_BOTH:
+                                    drop = gs[k2, 1] < gs[k, 1] or tie
+                                else:
+                                    drop = False
+                                if drop:
+                                    gs[k, 14] = -1.0
+                            break
+        for k in range(nk):
+            if gs[k, 14] <= 0.0 and gs[k, 0] > 0.0:
+                gs[k, 0] = 0.0
         for e in range(e0, e1):
             w = ww[e]
             p = wall_part[w]

@@ -83,16 +83,48 @@ or a module constant):
   did not converge in ``max_iter``, or a concentric circle inside a disc).
 - ``_wall_bbox(kind, params) -> (xmin, ymin, xmax, ymax)`` exact box of the wall curve (its span).
 
-Public: :func:`wall_contact_batch`, :func:`wall_bbox`, :func:`wall_endpoints`, :func:`wall_joints`.
+Public: :func:`wall_contact_batch`, :func:`wall_bbox`, :func:`wall_endpoints`,
+:func:`wall_tangents`, :func:`wall_joints`, :func:`joint_kind`.
 
-Joints (polyline vertices, chains of arcs): the engine drops a vertex contact at a wall end that
-another wall of the same part shares when that wall has a face contact with the same seed (its face
-already carries the seed there: the vertex would count the overlap twice), of two vertex contacts
-at one joint keeps the one of the lower wall index, and at a smooth joint (``SMOOTH_JOINT_DEG``)
-of two face contacts whose full-curve chords both reach past the joint keeps the deeper one (ties:
-the lower index), because both then span the same overlap; face contacts elsewhere on the two walls
-(a grain touching a pocket's side and its round bottom) are separate and both count
-(``solver.forces._wall_rows``).
+Joints (polyline vertices, chains of arcs, CAD T-joints where three or more walls end at one
+point): `wall_joints` lists, per wall end, every other wall of the same part ending there (up to
+``JOINT_MAX``) with flags per pair: smooth (within ``SMOOTH_JOINT_DEG`` of a straight continuation)
+and, for a sharp pair, its *wedge*: the sector under 180 deg between the two walls' tangents at
+the joint, recorded as the side of each wall's full curve (`_curve_side`) the other wall leaves
+into. Walls are two-sided, so whether a sharp joint is concave or convex is not a property of the
+drawing but of where the seed is: a seed whose centre lies inside the wedge (on the wedge side of
+both curves: a seed in a box corner, in a V-groove) sees a *concave* corner, where two face
+contacts are two real contacts; a seed whose centre lies outside it sees a *convex* corner (the
+nose of a guard, the lip of a pocket), whose solid, as far as that seed is concerned, is the
+wedge. The engine's joint rule (``solver.forces._wall_rows``), over every neighbour of every end:
+
+(a) convex, the centre on the wedge side of wall w's curve but beyond the neighbour's: w's contact
+    at that joint (a vertex contact there, or a face whose chord reaches past it) is dropped when
+    the neighbour has a contact. w's full-curve face contact would push the seed away from w's
+    curve on the centre's side, i.e. into the wedge's sector: a convex seed outside a convex wedge
+    touches it through one face or at the vertex, never through a face from the inside.
+(b) of the survivors of (a), a vertex contact at a shared end is dropped when a neighbour at that
+    end has a face contact with the same seed (its face carries the seed there: the vertex would
+    count the overlap twice), and of two vertex contacts at one joint the lower wall index's is
+    kept;
+(c) of two face contacts whose chords both reach past the joint: at a smooth joint the deeper is
+    kept (both span the same overlap); at a sharp joint with the centre beyond both curves (the
+    seed leaning on the nose from outside) the shallower: each is the seed's overlap with a
+    half-plane containing the wedge, so each over-estimates the overlap with the wedge and the
+    smaller is the tighter bound (the separating-axis minimum over the wedge's two face normals).
+(concave) two face contacts are both kept, as are face contacts elsewhere on the two walls (a
+    grain touching a pocket's side and its round bottom).
+
+So at a convex joint the one contact kept is the paper's own case (Fu et al. 2008, §3, figs 5 / 6)
+for the wall the seed is actually beyond: its face when the span contains ``D`` (cases (c) / (d)),
+else its vertex contact with the joint vertex (case (e)), continuous with that face as ``D``
+passes the vertex; the paper treats each wall alone and does not say which wall's case applies
+at a joint. For a disc the fast paths give each wall's exact closest point, and the kept contact
+is the exact disc-wedge distance. Left: (a) only looks at contacts at the joint, so a seed cut
+deeper than a knife edge (under ~30 deg) is wide can keep a face of the far wall; the vertex
+contact's ray length (the paper's ``|CV|``) exceeds the true overlap when the ray leaves a long
+seed obliquely (in tests/test_wall_joints.py-style sweeps up to ~2x for a 2.56 : 1 ellipse,
+1.3x for an n = 4 seed of aspect 1.44; median 1.00).
 """
 
 from __future__ import annotations
@@ -107,7 +139,9 @@ from solver.model import WALL_ARC, WALL_ELLIPSE_ARC, WALL_SEGMENT
 from solver.shapes import _dir_derivs_inv, _grad_local, _support_local, check_shapes
 
 __all__ = ["wall_contact_batch", "wall_bbox", "wall_endpoints", "wall_tangents", "wall_joints",
-           "WALL_MARCH_MAX", "WALL_SCAN", "WALL_SCAN_CONE", "JOINT_TOL", "SMOOTH_JOINT_DEG"]
+           "joint_kind", "WALL_MARCH_MAX", "WALL_SCAN", "WALL_SCAN_CONE", "JOINT_TOL",
+           "SMOOTH_JOINT_DEG", "JOINT_MAX", "JOINT_SMOOTH", "JOINT_WEDGE_SELF", "JOINT_WEDGE_OTHER",
+           "JOINT_CONCAVE", "JOINT_CONVEX", "JOINT_SMOOTH_KIND"]
 
 #: Bound on the marching steps that bracket a crossing along an arc (step doubles each time).
 WALL_MARCH_MAX = 64
@@ -128,6 +162,21 @@ JOINT_TOL = 1e-7
 #: A joint whose two walls meet within this angle [deg] of a straight continuation is smooth (a
 #: tangent line-arc joint, a flattened curve): there two face contacts describe one overlap
 SMOOTH_JOINT_DEG = 20.0
+#: Most other walls that may share one wall end (a joint of up to JOINT_MAX + 1 walls; CAD exports
+#: end a line where an arc and another line end, a hub where a few spokes meet); more is an error
+JOINT_MAX = 8
+#: `wall_joints` flag bits per (wall end, neighbour): the two walls meet within SMOOTH_JOINT_DEG
+JOINT_SMOOTH = 1
+#: ... the joint's wedge ("Joints" above) lies on the + side (`_curve_side` > 0) of this wall's
+#: curve
+JOINT_WEDGE_SELF = 2
+#: ... the wedge lies on the + side of the neighbour's curve
+JOINT_WEDGE_OTHER = 4
+#: `joint_kind` values: the seed centre inside the wedge (a seed in a box corner) / outside it (the
+#: seed round the nose of a guard) / a smooth joint
+JOINT_CONCAVE = 0
+JOINT_CONVEX = 1
+JOINT_SMOOTH_KIND = 2
 
 
 # ----------------------------------------------------------------------------------------------- helpers
@@ -1043,6 +1092,70 @@ def _wall_bbox_many(kind, params, out):
             out[k, j] = b[j]
 
 
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _curve_side(kind, params, x, y):
+    """Signed side of a point [m] relative to a wall's *full* curve (no span test), > 0 on + side:
+    segment: (p1 - p0) x (q - p0) [m^2] (+ on the left of the direction first -> last end);
+    circle: |q - c|^2 - R^2 [m^2] (+ outside); ellipse: (u/a)^2 + (v/b)^2 - 1 [-] (+ outside).
+    The same side the narrow phase puts the seed on (walls are two-sided)."""
+    if kind == WALL_SEGMENT:
+        return ((params[2] - params[0]) * (y - params[1])
+                - (params[3] - params[1]) * (x - params[0]))
+    dx = x - params[0]
+    dy = y - params[1]
+    if kind == WALL_ARC:
+        return dx * dx + dy * dy - params[2] * params[2]
+    a = math.sqrt(params[2] * params[2] + params[3] * params[3])
+    b = params[4] * a
+    if a <= 0.0 or b <= 0.0:
+        return 0.0
+    u = (params[2] * dx + params[3] * dy) / a
+    v = (-params[3] * dx + params[2] * dy) / a
+    return (u / a) ** 2 + (v / b) ** 2 - 1.0
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _wall_end(kind, params, end):
+    """(x, y) [m] of a wall's first (end 0) or last (end 1) end, as `wall_endpoints`."""
+    if kind == WALL_SEGMENT:
+        return params[2 * end], params[2 * end + 1]
+    if kind == WALL_ARC:
+        a = params[3 + end]
+        return params[0] + params[2] * math.cos(a), params[1] + params[2] * math.sin(a)
+    t = params[5 + end]
+    ct = math.cos(t)
+    st = math.sin(t)
+    return (params[0] + params[2] * ct - params[4] * params[3] * st,
+            params[1] + params[3] * ct + params[4] * params[2] * st)
+
+
+#: `_joint_zone` results: smooth joint / seed centre in the wedge (concave, both faces real) /
+#: outside the wedge beyond both walls' curves / outside it on the wedge side of this wall only
+#: (this wall's face would push from the wrong side) / on the wedge side of the neighbour only
+ZONE_SMOOTH = -1
+ZONE_CONCAVE = 0
+ZONE_BEYOND_BOTH = 1
+ZONE_WRONG_SELF = 2
+ZONE_WRONG_OTHER = 3
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _joint_zone(kind, params, kind2, params2, flags, x, y):
+    """Where a seed centre (x, y) [m] lies relative to the joint of a wall (kind, params) and one
+    neighbour (kind2, params2), flags the `wall_joints` bits of that pair: one of ZONE_*."""
+    if flags & JOINT_SMOOTH:
+        return ZONE_SMOOTH
+    in1 = (_curve_side(kind, params, x, y) > 0.0) == ((flags & JOINT_WEDGE_SELF) != 0)
+    in2 = (_curve_side(kind2, params2, x, y) > 0.0) == ((flags & JOINT_WEDGE_OTHER) != 0)
+    if in1 and in2:
+        return ZONE_CONCAVE
+    if in1:
+        return ZONE_WRONG_SELF
+    if in2:
+        return ZONE_WRONG_OTHER
+    return ZONE_BEYOND_BOTH
+
+
 # ----------------------------------------------------------------------------------------------- numpy API
 def _check_walls(wall_kind, wall_params, n: int | None = None):
     kind = np.asarray(wall_kind, dtype=np.int64).reshape(-1)
@@ -1172,18 +1285,51 @@ def wall_tangents(wall_kind, wall_params):
     return out
 
 
+def _side_grad(kind, p, x, y):
+    """Gradient of `_curve_side` at (x, y) (numpy level, setup only): the + side's normal."""
+    if kind == WALL_SEGMENT:
+        return np.array((-(p[3] - p[1]), p[2] - p[0]))
+    if kind == WALL_ARC:
+        return 2.0 * np.array((x - p[0], y - p[1]))
+    a = math.hypot(p[2], p[3])
+    b = p[4] * a
+    c, s = p[2] / a, p[3] / a
+    u = c * (x - p[0]) + s * (y - p[1])
+    v = -s * (x - p[0]) + c * (y - p[1])
+    return 2.0 * u / (a * a) * np.array((c, s)) + 2.0 * v / (b * b) * np.array((-s, c))
+
+
+def _span_mid(kind, p):
+    """A point [m] in the middle of a wall's span (setup only)."""
+    if kind == WALL_SEGMENT:
+        return 0.5 * (p[0:2] + p[2:4])
+    if kind == WALL_ARC:
+        a = 0.5 * (p[3] + p[4])
+        return np.array((p[0] + p[2] * math.cos(a), p[1] + p[2] * math.sin(a)))
+    t = 0.5 * (p[5] + p[6])
+    return np.array((p[0] + p[2] * math.cos(t) - p[4] * p[3] * math.sin(t),
+                     p[1] + p[3] * math.cos(t) + p[4] * p[2] * math.sin(t)))
+
+
 def wall_joints(wall_kind, wall_params, wall_part=None, tol=JOINT_TOL):
-    """The other wall sharing each wall end (on the same part), for the engine's joint rule.
+    """Every other wall sharing each wall end (on the same part), for the engine's joint rule.
 
     Args:
         wall_kind (W,), wall_params (W, 8): as in ``solver.model``; wall_part (W,) int64 (default: one
         part); tol [m]: ends closer than this are one joint.
 
     Returns:
-        ``(joint, smooth)``: joint (W, 2) int64, ``[w, end]`` = index of a wall with an end within
-        ``tol`` of that end, or -1 (where three or more ends meet, the nearest other wall, then the
-        lowest index; a closed full circle (span 2 pi) has no ends); smooth (W, 2) bool, True where
-        the two walls meet within ``SMOOTH_JOINT_DEG`` of a straight continuation.
+        ``(joint, end, flags)``, each (W, 2, JOINT_MAX) int64, ``[w, e, j]`` for the j-th
+        neighbour of wall w's end e (ascending wall index, padded with -1; a closed full circle or
+        ellipse has no ends): ``joint`` the neighbour wall, ``end`` which of its ends lies at the
+        joint (0 / 1, -1 as padding), ``flags`` the bits JOINT_SMOOTH (the two meet within
+        ``SMOOTH_JOINT_DEG`` of a straight continuation), JOINT_WEDGE_SELF / JOINT_WEDGE_OTHER
+        (the pair's wedge, the sector under 180 deg between the two walls' tangents at the joint,
+        lies on the + side of wall w's / the neighbour's full curve, `_curve_side`; see "Joints"
+        in the module docstring).
+
+    Raises:
+        ValueError: more than JOINT_MAX + 1 walls meet at one point (names the walls and the point).
     """
     kind, p = _check_walls(wall_kind, wall_params)
     W = len(kind)
@@ -1193,43 +1339,85 @@ def wall_joints(wall_kind, wall_params, wall_part=None, tol=JOINT_TOL):
     closed[kind == WALL_ARC] = (p[kind == WALL_ARC, 4] - p[kind == WALL_ARC, 3]) >= _TWO_PI * (1.0 - 1e-12)
     closed[kind == WALL_ELLIPSE_ARC] = ((p[kind == WALL_ELLIPSE_ARC, 6] - p[kind == WALL_ELLIPSE_ARC, 5])
                                        >= _TWO_PI * (1.0 - 1e-12))
-    out = np.full((W, 2), -1, dtype=np.int64)
+    joint = np.full((W, 2, JOINT_MAX), -1, dtype=np.int64)
+    jend = np.full((W, 2, JOINT_MAX), -1, dtype=np.int64)
+    flags = np.zeros((W, 2, JOINT_MAX), dtype=np.int64)
     if W < 2:
-        return out, np.zeros((W, 2), dtype=bool)
+        return joint, jend, flags
     owner = np.repeat(np.arange(W), 2)
+    tan = wall_tangents(kind, p)
+    cos_smooth = math.cos(math.radians(SMOOTH_JOINT_DEG))
     # sort the 2W ends along x to compare only neighbours within tol
     order = np.argsort(ends[:, 0], kind="stable")
     xs = ends[order, 0]
     for a_pos, a in enumerate(order):
         wa = owner[a]
+        ea = int(a % 2)
         if closed[wa]:
             continue
-        best = -1
-        best_d = np.inf
         b_pos = a_pos + 1
         while b_pos < len(order) and xs[b_pos] - xs[a_pos] <= tol:
             b_pos += 1
         lo = a_pos - 1
         while lo >= 0 and xs[a_pos] - xs[lo] <= tol:
             lo -= 1
+        near: dict[int, tuple[float, int]] = {}  # neighbour wall -> (distance, its end)
         for c in order[lo + 1:b_pos]:
-            wc = owner[c]
+            wc = int(owner[c])
             if wc == wa or closed[wc] or part[wc] != part[wa]:
                 continue
             d = float(np.hypot(*(ends[c] - ends[a])))
-            if d <= tol and (d < best_d or (d == best_d and wc < best)):
-                best, best_d = int(wc), d
-        out[wa, a % 2] = best
-    # smooth joints: the two walls leave the joint in nearly opposite directions
-    tan = wall_tangents(kind, p)
-    smooth = np.zeros((W, 2), dtype=bool)
-    for w in range(W):
-        for e in range(2):
-            w2 = out[w, e]
-            if w2 < 0:
-                continue
-            e2 = int(np.argmin(np.hypot(*(ends.reshape(W, 2, 2)[w2] - ends.reshape(W, 2, 2)[w, e]).T)))
-            away = tan[w, e] * (1.0 if e == 0 else -1.0)
-            away2 = tan[w2, e2] * (1.0 if e2 == 0 else -1.0)
-            smooth[w, e] = float(away @ away2) <= -math.cos(math.radians(SMOOTH_JOINT_DEG))
-    return out, smooth
+            if d <= tol and (wc not in near or d < near[wc][0]):
+                near[wc] = (d, int(c % 2))
+        if len(near) > JOINT_MAX:
+            names = ", ".join(str(w) for w in sorted([int(wa), *near]))
+            raise ValueError(f"walls {names} (part {part[wa]}) all end at ({ends[a, 0]:.9g}, "
+                             f"{ends[a, 1]:.9g}) m: at most {JOINT_MAX + 1} walls may meet at one "
+                             "joint")
+        away = tan[wa, ea] * (1.0 if ea == 0 else -1.0)  # leaves the joint along wall wa
+        V = ends[a]
+        na = _side_grad(kind[wa], p[wa], V[0], V[1])
+        for j, wc in enumerate(sorted(near)):
+            ec = near[wc][1]
+            away2 = tan[wc, ec] * (1.0 if ec == 0 else -1.0)
+            nc = _side_grad(kind[wc], p[wc], V[0], V[1])
+            f = JOINT_SMOOTH if float(away @ away2) <= -cos_smooth else 0
+            # the wedge is the side of wa's curve that wc leaves into (and vice versa); at a cusp
+            # (tangents parallel) the side the other wall's middle lies on
+            d_self = float(na @ away2)
+            if abs(d_self) <= 1e-9 * float(np.hypot(*na)):
+                d_self = float(na @ (_span_mid(kind[wc], p[wc]) - V))
+            d_other = float(nc @ away)
+            if abs(d_other) <= 1e-9 * float(np.hypot(*nc)):
+                d_other = float(nc @ (_span_mid(kind[wa], p[wa]) - V))
+            if d_self > 0.0:
+                f |= JOINT_WEDGE_SELF
+            if d_other > 0.0:
+                f |= JOINT_WEDGE_OTHER
+            joint[wa, ea, j] = wc
+            jend[wa, ea, j] = ec
+            flags[wa, ea, j] = f
+    return joint, jend, flags
+
+
+def joint_kind(wall_kind, wall_params, w, w2, flags, points):
+    """What the joint of walls w and w2 is as seen from seed centres at `points`.
+
+    Args:
+        wall_kind (W,), wall_params (W, 8): as in ``solver.model``; w, w2: the two walls; flags: the
+        `wall_joints` flags of the pair (``flags[w, e, j]`` with ``joint[w, e, j] == w2``);
+        points: (N, 2) float64 [m] seed centres (or (2,)).
+
+    Returns:
+        (N,) int64: JOINT_SMOOTH_KIND, JOINT_CONCAVE (the centre inside the wedge between the two
+        walls: both face contacts are real) or JOINT_CONVEX (outside it: the walls' corner points at
+        the seed, at most one contact counts).
+    """
+    kind, p = _check_walls(wall_kind, wall_params)
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    out = np.empty(len(pts), dtype=np.int64)
+    for k, (x, y) in enumerate(pts):
+        z = _joint_zone(kind[w], p[w], kind[w2], p[w2], int(flags), float(x), float(y))
+        out[k] = (JOINT_SMOOTH_KIND if z == ZONE_SMOOTH else JOINT_CONCAVE if z == ZONE_CONCAVE
+                  else JOINT_CONVEX)
+    return out
