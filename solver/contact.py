@@ -108,7 +108,11 @@ swapped solve; no kernel reads them at present); ``W_MTD`` (2): ``warm[3]`` hold
 angle [rad]; ``W_CHORD`` (4): ``warm[4:8]`` = A, B in i's local frame [m] (i's boundary, CCW,
 enters j at A), ``warm[8:10]`` = the distances [m] from the chord midpoint to C and D, the same
 meaning whichever boundary the cold solve walked; ``W_AXIS`` (8): ``warm[4:6]`` = a unit world
-axis that separated the pair at the last call. Every loop is bounded; no allocation.
+axis that separated the pair at the last call; ``W_GAP`` (16, with ``W_AXIS``): ``warm[3]`` = the gap
+[m] along that axis at the last exact test, ``warm[6:8]`` = c_j - c_i then [m], ``warm[8:10]`` and
+``warm[0:2]`` = (cos, sin) of i's and j's angles then: while the motion since cannot have closed
+the gap, the pair is apart without a support evaluation (``_pp_warm``). Every loop is bounded; no
+allocation.
 
 Other kernels: ``_overlap_area(<same 14 pose/shape args>, tol, max_iter, warm) -> (code, area [m²], L [m])``: the lens area from A, B and the two
 boundary arcs (16-point Gauss–Legendre per chart piece) and the chord length L, for an area-based
@@ -161,6 +165,8 @@ W_TAU = 1     # warm[0:2] = tau_A, tau_B of the last cold solve
 W_MTD = 2     # warm[3] = MTD angle [rad]
 W_CHORD = 4   # warm[4:8] = A, B in i's local frame [m]; warm[8:10] = s_C, s_D along the bisector [m]
 W_AXIS = 8    # warm[4:6] = a separating world axis (unit) that held at the last call (pair apart)
+W_GAP = 16    # with W_AXIS: warm[3] = the gap along it [m] at the last exact test, warm[6:8] = c_j - c_i
+              # then [m], warm[8:10] = (cos, sin) of i's angle then, warm[0:2] the same of j's
 #: code of ``_pp_warm`` when the warm start did not decide the pair (never returned by ``_pp_contact``)
 NOT_HANDLED = 99
 #: default iteration bound of every 1-D / 2-D solve
@@ -173,6 +179,8 @@ WARM_DPHI = 0.05
 PAPER_HALVINGS = 30
 #: samples of the cold MTD scan and of the cold intersection's seed scan
 N_SCAN = 16
+#: pi / 2: a turn by |a| <= pi moves (cos, sin) by a chord >= |a| / (pi / 2)
+HALF_PI = 0.5 * math.pi
 #: damped support fixed-point iterations for the intersection seed
 SEED_ITERS = 24
 #: support points of i along j's inward normal tried before the descent (seed refinement)
@@ -1448,8 +1456,9 @@ def _pp_warm(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j,
     first, so the frequent case does not pay the large dispatcher's entry).
 
     ``intersection`` with ``W_CHORD`` data: the warm chord (code 1 when it held). Any method with
-    ``W_AXIS`` data: the cached separating axis (code 0 when it still separates; else the flag is
-    cleared). Otherwise, or when the warm start did not hold: code ``NOT_HANDLED``, and the caller
+    ``W_AXIS`` data: the cached separating axis (code 0 when it still separates, by the gap it left
+    at its last exact test when the motion since cannot have closed it (``W_GAP``), else by two
+    support values; else the flag is cleared). Otherwise, or when the warm start did not hold: code ``NOT_HANDLED``, and the caller
     runs ``_pp_contact_cs``. No bounding-circle test here (the caller has done it).
     """
     flags = int(warm[2])
@@ -1461,8 +1470,33 @@ def _pp_warm(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j,
             return res
         warm[2] = float(flags & ~W_CHORD)  # it did not hold: the cold path decides (and is not retried)
     elif method != _PAPER and (flags & W_AXIS) != 0:
-        # apart at the last call: the axis that separated them then usually still does (two support values)
-        if _separates(warm[4], warm[5], xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j):
+        # apart at the last call: the axis that separated them then usually still does. Since its
+        # last exact test (gap g along it), translating the pair changes the gap by at most the
+        # change of c_j - c_i, and turning a seed by a changes its support value by at most its
+        # circumradius x |a| <= r (pi/2) |(cos, sin) - (cos0, sin0)| (|a| <= pi the short way round),
+        # so while the sum stays below g they are apart with no support value computed
+        dx = xj - xi
+        dy = yj - yi
+        if (flags & W_GAP) != 0:
+            moved = abs(dx - warm[6]) + abs(dy - warm[7])
+            turned = (_safe_radius(Ai, Bi, n1i, n2i) * (abs(ci - warm[8]) + abs(si - warm[9]))
+                      + _safe_radius(Aj, Bj, n1j, n2j) * (abs(cj - warm[0]) + abs(sj - warm[1])))
+            if moved + HALF_PI * turned < warm[3]:
+                return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+        ux = warm[4]
+        uy = warm[5]
+        hi = _support_local(Ai, Bi, n1i, n2i, ci * ux + si * uy, -si * ux + ci * uy)[2]
+        hj = _support_local(Aj, Bj, n1j, n2j, -(cj * ux + sj * uy), -(-sj * ux + cj * uy))[2]
+        gap = dx * ux + dy * uy - (hi + hj)
+        if gap > 0.0:
+            warm[3] = gap
+            warm[6] = dx
+            warm[7] = dy
+            warm[8] = ci
+            warm[9] = si
+            warm[0] = cj
+            warm[1] = sj
+            warm[2] = float(W_AXIS | W_GAP)
             return 0, 0.0, 0.0, 0.0, 0.0, 0.0
         warm[2] = 0.0
     return NOT_HANDLED, 0.0, 0.0, 0.0, 0.0, 0.0
