@@ -29,12 +29,15 @@ Methods (``METHODS``, ids in ``METHOD_IDS``):
   fallback and its chord retry walk i as given. Seed: i's support point towards c_j (the unit
   centre line, no trigonometry), after a separating-axis test
   along the centre line (``h_i(u) + h_j(-u) < |c_j - c_i|``: apart, two support evaluations; the
-  exact h_j only when h_i plus a lower bound of h_j, ``_support_lower``, leaves it open); if it is
+  exact h_j only when h_i plus a lower bound of h_j, ``_support_lower`` (an inscribed octagon or
+  ellipse, no ``pow``), leaves it open); if it is
   not inside j, i's support point along j's inward gradient there (one step of the common-normal fixed
   point, ``NORMAL_SEED_ITERS``) replaces it when F_j is lower; if that is still not inside j,
   ``f(tau) = F_j(x_i(tau))`` is minimised along i's boundary from there (Newton steps on a
-  transform of f that grows like the squared distance, else secant steps on f', until the minimiser
-  is bracketed, then Illinois) until a point inside j appears (``_descend``). Every chart
+  transform of f that grows like the squared distance, else a first step towards j's boundary and
+  secant steps on f'/(f + 1), until the minimiser is bracketed, then Illinois on f'/(f + 1)) until
+  a point inside j appears (``_descend``); the seed's chart parameter is a first guess
+  (``_seed_tau``), every "inside" is the exactly evaluated f < 0 of a chart point. Every chart
   evaluation gives f, f' and the
   analytic f'' (``_cross_eval2``: the chart's second derivative and j's diagonal Hessian come from
   the same ``pow`` as f). From the seed each crossing is found by walking out (``_exit_root``): a
@@ -189,6 +192,7 @@ NORMAL_SEED_ITERS = 1
 SAME_ROOT = 1e-7
 
 _PAPER, _INTERSECTION, _MTD = 0, 1, 2
+_LN2 = math.log(2.0)
 _GL_X, _GL_W = (tuple(float(v) for v in a) for a in np.polynomial.legendre.leggauss(16))
 
 
@@ -410,6 +414,17 @@ def _cross_eval2(tau, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj
     ``pow`` beyond ``_cross_eval``'s), the world point, tangent and second derivative, and the local
     degree m of F_j + 1 = |u|^n1 + |v|^n2 (its Euler ratio x . grad F_j / (F_j + 1), exactly n when
     n1 = n2 = n): (f, df, d2f, wx, wy, wdx, wdy, wddx, wddy, m)."""
+    f, df, d2f, wx, wy, wdx, wdy, wddx, wddy, deg, _, _ = _cross_eval2g(
+        tau, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+    return f, df, d2f, wx, wy, wdx, wdy, wddx, wddy, deg
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _cross_eval2g(tau, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j):
+    """``_cross_eval2`` plus j's world gradient (Gx, Gy) [1/m] at the point, for the descent's
+    separating-axis tests (``_grad_separates``) without a second evaluation of F_j:
+    (f, df, d2f, wx, wy, wdx, wdy, wddx, wddy, m, Gx, Gy). ``_cross_eval2`` is this without the
+    gradient (its callers do not need it; the compiler drops the unused products)."""
     lx, ly, dlx, dly, ddlx, ddly = _chart2(tau, Ai, Bi, n1i, n2i, k1i, k2i)
     wx = xi + ci * lx - si * ly
     wy = yi + si * lx + ci * ly
@@ -438,7 +453,7 @@ def _cross_eval2(tau, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj
         deg = n1j
     else:
         deg = (n1j * fu + n2j * fv) / tot if tot > 0.0 else 0.5 * (n1j + n2j)
-    return tot - 1.0, df, d2f, wx, wy, wdx, wdy, wddx, wddy, deg
+    return tot - 1.0, df, d2f, wx, wy, wdx, wdy, wddx, wddy, deg, cj * gu - sj * gv, sj * gu + cj * gv
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
@@ -615,14 +630,43 @@ def _seed_eval(ux, uy, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj,
 @njit(cache=CACHE, fastmath=FASTMATH)
 def _support_lower(A, B, n1, n2, dx, dy):
     """A lower bound [m] of the support value h(d) of the centred shape, local direction (dx, dy),
-    from a shape inside it: the inscribed ellipse sqrt((A dx)² + (B dy)²) when n1, n2 >= 2
-    (|u|^n <= u² for |u| <= 1), else the vertices (±A, 0), (0, ±B): max(|A dx|, |B dy|). Equal to
-    ``_support_local``'s h (same expression) for an ellipse."""
-    ax = A * dx
-    by = B * dy
+    no ``pow``: the support value of a convex polygon or ellipse inside the shape. The octagon of
+    the vertices (±A, 0), (0, ±B) and the corners (±A k1, ±B k2), k_i = 1 - ln2/n_i <= 2^(-1/n_i)
+    (|k1|^n1 + |k2|^n2 <= 1/2 + 1/2: inside), h >= max(|A dx|, |B dy|, k1 |A dx| + k2 |B dy|); for
+    n1, n2 >= 2 also the inscribed ellipse, h >= sqrt((A dx)² + (B dy)²) (|u|^n <= u² for
+    |u| <= 1), which is ``_support_local``'s h (same expression) for an ellipse, where it is the
+    larger (k = 0.653 < 0.707). Worst ratio to the exact h over all directions (A = B): 0.977
+    for n = 25, 0.95 for n = 10, 0.92 for n = 4, 0.85 for n = 1.3 (the inscribed ellipse alone:
+    0.73 for n = 25)."""
+    ax = abs(A * dx)
+    by = abs(B * dy)
+    lb = max(max(ax, by), (1.0 - _LN2 / n1) * ax + (1.0 - _LN2 / n2) * by)
     if n1 >= 2.0 and n2 >= 2.0:
-        return math.sqrt(ax * ax + by * by)
-    return max(abs(ax), abs(by))
+        return max(math.sqrt(ax * ax + by * by), lb)
+    return lb
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _seed_tau(lx, ly, A, B, k1, k2):
+    """Chart parameter tau in [0, 4) of a local point on (or next to) the boundary, for the seed:
+    ``_chart_inv`` with its choice of chart half (|y/B|^n2 <= |x/A|^n1, two ``pow``) replaced by
+    |y/B| <= k2 = 2^(-1/n2) (the same choice on the boundary, where the halves meet at
+    |y/B|^n2 = 1/2; either half is valid next to the seam). The seed point is only a start: the
+    chart point at tau is evaluated exactly before any decision."""
+    ax = abs(lx) / A
+    ay = abs(ly) / B
+    if ay <= k2:
+        r0 = 0.5 * ay / k2
+    else:
+        r0 = 1.0 - 0.5 * ax / k1
+    r0 = min(max(r0, 0.0), 1.0)
+    if ly >= 0.0:
+        if lx > 0.0 or (lx == 0.0 and ly == 0.0):
+            return r0
+        return 2.0 - r0
+    if lx <= 0.0:
+        return 2.0 + r0
+    return 4.0 - r0 if r0 > 0.0 else 0.0
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
@@ -674,12 +718,12 @@ def _intersection_seed_u(ux, uy, check_axis, xi, yi, ci, si, Ai, Bi, n1i, n2i, k
             break
         F, Gx, Gy, lx, ly = F2, Gx2, Gy2, lx2, ly2
     if F < 0.0:
-        t = _chart_inv(lx, ly, Ai, Bi, n1i, n2i, k1i, k2i)
+        t = _seed_tau(lx, ly, Ai, Bi, k1i, k2i)
         f, df, d2, _, _, _, _, _, _, _ = _cross_eval2(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj,
                                                    cj, sj, Aj, Bj, n1j, n2j)
         if f < 0.0:
             return t, f, df, d2, 1, 0.0, 0.0
-    return _descend(_chart_inv(lx, ly, Ai, Bi, n1i, n2i, k1i, k2i), xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+    return _descend(_seed_tau(lx, ly, Ai, Bi, k1i, k2i), xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
                     xj, yj, cj, sj, Aj, Bj, n1j, n2j)
 
 
@@ -701,12 +745,30 @@ def _descent_newton(f, df, d2, deg, dirn):
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
+def _descent_root_step(f, df, deg, dirn, step):
+    """First descent step where Newton's on the minimiser does not apply: Newton's on the root of
+    phi = (F_j + 1)^(1/m) - 1, m the local degree (phi grows like the distance outside j, so the
+    step is where i's boundary, extrapolated linearly, would meet j's): -phi/phi' =
+    -phi m (f + 1)^(1 - 1/m) / f' = -m (f + 1) (1 - (f + 1)^(-1/m)) / f', kept in [step, 0.5]
+    chart units downhill (a guess: the point it gives is evaluated exactly)."""
+    if df == 0.0 or not (deg > 0.0):
+        return dirn * step
+    g = f + 1.0
+    d = deg * g * (1.0 - _pow_pos(g, -1.0 / deg)) / abs(df)
+    return dirn * min(max(d, step), 0.5)
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
 def _descend(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j):
     """Minimise f(tau) = F_j(x_i(tau)) from t until f < 0: Newton steps (``_descent_newton``) where
-    they go on downhill, else a 0.02 step downhill, then secant steps on f' (1x to 4x the last step),
-    until the minimum is bracketed, then Illinois regula falsi on f'; every third Illinois point
-    also tries j's normal there as a separating axis (``_axis_separates``).
-    Evaluations by ``_cross_eval2``, so that the point found comes with its analytic f''.
+    they go on downhill, else a 0.02 step downhill, then secant steps (1x to 4x the last step),
+    until the minimum is bracketed, then Illinois regula falsi; every third Illinois point, and the
+    last, also tries j's normal there as a separating axis (``_grad_separates``, j's gradient from the evaluation, ``_cross_eval2g``). Where Newton's step
+    does not apply at the start, the first step is ``_descent_root_step``'s instead of 0.02.
+    Evaluations by ``_cross_eval2``, so that the point found comes with its analytic f''. The secant
+    and regula falsi steps interpolate q = f'/(f + 1) = (ln(F_j + 1))', which has the sign of f' (so
+    the same minimiser and bracket) but grows like 1/distance instead of distance^(n-1): on f' itself
+    a steep n = 17 side of the bracket pinned the regula falsi point to the other end.
     Returns (tau, f, df, d2f, status 1 found / 0 separated / 3 not found, ux, uy), (ux, uy) the
     separating world axis when status is 0."""
     f, df, d2, _, _, _, _, _, _, deg = _cross_eval2(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj,
@@ -718,25 +780,30 @@ def _descend(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, 
     a = t
     fa = f
     dfa = df
+    qa = df / (f + 1.0)
     bracketed = False
     b = t
     dfb = df
+    qb = qa
     nw = _descent_newton(f, df, d2, deg, dirn)
-    tn = a + (nw if nw != 0.0 else dirn * step)
+    if nw == 0.0:
+        nw = _descent_root_step(f, df, deg, dirn, step)
+    tn = a + nw
     for _ in range(SEED_ITERS):
-        fn, dfn, d2n, wxn, wyn, _, _, _, _, degn = _cross_eval2(tn, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i,
-                                                                k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+        fn, dfn, d2n, _, _, _, _, _, _, degn, gxn, gyn = _cross_eval2g(
+            tn, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
         if fn < 0.0:
             return tn, fn, dfn, d2n, 1, 0.0, 0.0
         if dirn * dfn > 0.0:
             b = tn
             dfb = dfn
+            qb = dfn / (fn + 1.0)
             bracketed = True
             f = fn
             d2 = d2n
             deg = degn
             break
-        # the Newton step of the transformed f' where it goes on downhill; else the secant on f'
+        # the Newton step of the transformed f' where it goes on downhill; else the secant on q
         # predicts the minimiser, at least 1x and at most 4x the last step; <= 0.5
         last = tn - a
         nxt = _descent_newton(fn, dfn, d2n, degn, dirn)
@@ -744,30 +811,32 @@ def _descend(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, 
             # Newton from one side has closed on the minimiser without crossing it (so no bracket),
             # or landed on it (f' = 0 exactly), and f >= 0 there: j's normal at i's deepest point
             # is the separating axis, if any
-            sep, ux, uy = _axis_separates(wxn, wyn, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj,
+            sep, ux, uy = _grad_separates(gxn, gyn, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj,
                                           Aj, Bj, n1j, n2j)
             if sep:
                 return tn, fn, dfn, d2n, 0, ux, uy
             nxt = 0.0
         if nxt == 0.0:
-            den = dfn - dfa
+            qn = dfn / (fn + 1.0)
+            den = qn - qa
             grow = 2.0
             if den * last > 0.0:
-                grow = min(max((-dfn * last / den) / last, 1.0), 4.0)
+                grow = min(max((-qn * last / den) / last, 1.0), 4.0)
             nxt = grow * last
             if abs(nxt) > 0.5:
                 nxt = math.copysign(0.5, nxt)
         a = tn
         fa = fn
         dfa = dfn
+        qa = dfn / (fn + 1.0)
         tn = a + nxt
     if not bracketed:
         return t, f, df, d2, 3, 0.0, 0.0
-    # order the bracket so that f'(lo) < 0 < f'(hi)
+    # order the bracket so that q(lo) < 0 < q(hi)
     if a < b:
-        lo, glo, hi, ghi = a, dfa, b, dfb
+        lo, glo, hi, ghi = a, qa, b, qb
     else:
-        lo, glo, hi, ghi = b, dfb, a, dfa
+        lo, glo, hi, ghi = b, qb, a, qa
     if not (glo < 0.0 < ghi):
         return t, f, df, d2, 3, 0.0, 0.0
     side = 0
@@ -787,8 +856,8 @@ def _descend(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, 
                 x = 0.5 * (lo + hi)  # three steps did not halve the bracket: bisect
             width = hi - lo
         last = abs(x - xl)
-        fx, gx, hx, wx, wy, _, _, _, _, dgx = _cross_eval2(x, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj,
-                                                           yj, cj, sj, Aj, Bj, n1j, n2j)
+        fx, gx, hx, _, _, _, _, _, _, dgx, Gjx, Gjy = _cross_eval2g(
+            x, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
         if fx < 0.0:
             return x, fx, gx, hx, 1, 0.0, 0.0
         xl = x
@@ -796,24 +865,28 @@ def _descend(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, 
         f = fx
         d2 = hx
         deg = dgx
-        if it % 3 == 0:
-            sep, ux, uy = _axis_separates(wx, wy, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj,
-                                          n1j, n2j)
-            if sep:
-                return x, fx, gx, hx, 0, ux, uy
-        if gx < 0.0:
+        qx = gx / (fx + 1.0)
+        if qx < 0.0:
             lo = x
-            glo = gx
+            glo = qx
             if side == -1:
                 ghi *= 0.5
             side = -1
         else:
             hi = x
-            ghi = gx
+            ghi = qx
             if side == 1:
                 glo *= 0.5
             side = 1
-        if hi - lo <= 1e-13:
+        done = hi - lo <= 1e-13 or it == 3 * SEED_ITERS - 1
+        # the axis test at every third point and before giving up (from the second point on would
+        # save 0.15 tests per overlapping descent but cost near misses 0.33 evaluations)
+        if it % 3 == 0 or done:
+            sep, ux, uy = _grad_separates(Gjx, Gjy, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj,
+                                          Aj, Bj, n1j, n2j)
+            if sep:
+                return x, fx, gx, hx, 0, ux, uy
+        if done:
             break
     return t, f, df, d2, 3, 0.0, 0.0
 
@@ -824,6 +897,13 @@ def _axis_separates(wx, wy, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj
     h_i(u) + h_j(-u) < (c_j - c_i)·u with u = -grad F_j / |grad F_j| (a certificate of separation).
     Returns (separates, ux, uy)."""
     _, Gx, Gy = _world_grad(wx, wy, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+    return _grad_separates(Gx, Gy, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _grad_separates(Gx, Gy, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j):
+    """``_axis_separates`` from j's world gradient (Gx, Gy) at the point: the axis u = -G/|G|.
+    Returns (separates, ux, uy)."""
     gn = math.sqrt(Gx * Gx + Gy * Gy)
     if gn == 0.0:
         return False, 0.0, 0.0
@@ -834,10 +914,18 @@ def _axis_separates(wx, wy, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj
 
 @njit(cache=CACHE, fastmath=FASTMATH)
 def _separates(ux, uy, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j):
-    """True if the unit world direction u separates the particles: h_i(u) + h_j(-u) < (c_j - c_i)·u."""
-    hi = _support_local(Ai, Bi, n1i, n2i, ci * ux + si * uy, -si * ux + ci * uy)[2]
-    hj = _support_local(Aj, Bj, n1j, n2j, -(cj * ux + sj * uy), -(-sj * ux + cj * uy))[2]
-    return hi + hj < (xj - xi) * ux + (yj - yi) * uy
+    """True if the unit world direction u separates the particles: h_i(u) + h_j(-u) < (c_j - c_i)·u.
+    The exact support values only when their lower bounds (``_support_lower``) leave it open."""
+    dn = (xj - xi) * ux + (yj - yi) * uy
+    vix = ci * ux + si * uy
+    viy = -si * ux + ci * uy
+    vjx = -(cj * ux + sj * uy)
+    vjy = -(-sj * ux + cj * uy)
+    if _support_lower(Ai, Bi, n1i, n2i, vix, viy) + _support_lower(Aj, Bj, n1j, n2j, vjx, vjy) >= dn:
+        return False
+    hi = _support_local(Ai, Bi, n1i, n2i, vix, viy)[2]
+    hj = _support_local(Aj, Bj, n1j, n2j, vjx, vjy)[2]
+    return hi + hj < dn
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)

@@ -39,12 +39,19 @@ into the compiled kernels as constants (they never change, so a cache cannot hol
 Kernels (``@njit``):
 
 - ``_fast_pow(a, e) -> a^e`` for ``a >= 0`` and real ``e`` (float64 in, float64 out; inlined)
+- ``_fast_exp(x) -> e^x`` and ``_fast_log(a) -> ln a`` (``a > 0``): the two halves of ``_fast_pow``
+  on their own, from the same tables (``e^x = 2^(M/128) e^r`` with ``r = x - M ln2/128`` by a
+  two-part ln 2, ``|r| <= ln2/256``, order-5 Taylor; ``ln a = (k + h) ln 2 + log1p(r)``, order-7
+  series), within an ulp or two (tests/test_seed_stage.py against long-double ``expl``/``logl``);
+  libm's ``exp``/``log`` outside the fast domain (``|x| > 708``, NaN; ``a`` zero, negative,
+  subnormal, infinite or NaN). For the ``n1 != n2`` support solve of ``solver.shapes``.
 - ``_as_int64(x)`` / ``_as_float64(i)``: bit casts between float64 and int64 (Numba intrinsics)
 - ``_fma(x, y, z) -> x*y + z`` with one rounding (Numba intrinsic)
 """
 
 from __future__ import annotations
 
+import math
 from decimal import Decimal, localcontext
 
 import numpy as np
@@ -54,7 +61,8 @@ from numba.extending import intrinsic
 
 from solver._jit import CACHE, FASTMATH
 
-__all__ = ["LOG_TABLE_BITS", "EXP_TABLE_BITS", "FAST_ARG_MIN", "FAST_EXP_MAX", "FAST_LOG2_MAX"]
+__all__ = ["LOG_TABLE_BITS", "EXP_TABLE_BITS", "FAST_ARG_MIN", "FAST_EXP_MAX", "FAST_LOG2_MAX",
+           "FAST_EXP_ARG_MAX"]
 
 #: log2 of the number of subintervals of the mantissa range in the logarithm table.
 LOG_TABLE_BITS = 8
@@ -74,6 +82,8 @@ _EXP_N = 1 << EXP_TABLE_BITS
 _OFF = 0x3FF0000000000000 - (149 * (1 << 44) + ((1 << 45) + 1) // 3)
 #: 1.5 * 2^45: adding it rounds a double of magnitude < 2^44 to a multiple of 1/128.
 _SHIFT = 1.5 * 2.0**45
+#: Largest |x| taken by ``_fast_exp`` (e^x stays a normal finite double); beyond it: libm ``exp``.
+FAST_EXP_ARG_MAX = 708.0
 
 
 # ------------------------------------------------------------------------------------- intrinsics
@@ -171,6 +181,16 @@ _Q2 = _LN2**2 / 2.0
 _Q3 = _LN2**3 / 6.0
 _Q4 = _LN2**4 / 24.0
 _Q5 = _LN2**5 / 120.0
+# ln 2 in two parts for the exp reduction r = x - M ln2 (M a multiple of 1/128, |M| < 1022, so
+# M * _LN2_HI is exact with 17 bits of M and 36 of _LN2_HI), and log2(e) for M itself
+with localcontext() as _ctx:
+    _ctx.prec = 40
+    _LN2_D = Decimal(2).ln()
+    _bits = int(np.array(float(_LN2_D), dtype=np.float64).view(np.int64)) & ~((1 << 17) - 1)
+    _LN2_HI = float(np.array(_bits, dtype=np.int64).view(np.float64))
+    _LN2_LO = float(_LN2_D - Decimal(_LN2_HI))
+    _LOG2E = float(1 / _LN2_D)
+del _ctx, _bits
 
 
 # --------------------------------------------------------------------------------------- kernels
@@ -235,3 +255,46 @@ def _fast_pow_f(a, e):
     p = _fma(r4 * r4, _fma(r2, c10, _fma(r, c9, c8)), p)
     sp = scale * p
     return _fma(sp, u, sp)
+
+
+@njit(cache=CACHE, fastmath=FASTMATH, inline="always")
+def _fast_exp(x):
+    """e^x for float64 x within an ulp or two (libm ``exp`` for |x| > FAST_EXP_ARG_MAX or NaN).
+
+    x = M ln2 + r, M a multiple of 1/128 (the nearest to x log2 e), r by a two-part ln 2 (exact
+    product, one rounding), |r| <= ln2/256 + tiny; e^x = 2^(M >> 7) 2^(j/128) (1 + tail_j) e^r with
+    e^r - 1 from its order-5 Taylor polynomial (truncation < 6e-19)."""
+    if not (abs(x) <= FAST_EXP_ARG_MAX):
+        return math.exp(x)
+    md = _fma(x, _LOG2E, _SHIFT)
+    mi = _as_int64(md)
+    md -= _SHIFT
+    r = _fma(-md, _LN2_HI, x)
+    r = _fma(-md, _LN2_LO, r)
+    j = mi & (_EXP_N - 1)
+    scale = _as_float64(_EXP_BITS[j] + (mi << (52 - EXP_TABLE_BITS)))
+    r2 = r * r
+    # u = e^r (1 + tail_j) - 1 (the product tail * (e^r - 1) < 1e-19 is dropped, as in _fast_pow)
+    u = _fma(r2, _fma(r2, _fma(r, 1.0 / 120.0, 1.0 / 24.0), _fma(r, 1.0 / 6.0, 0.5)), r + _EXP_TAIL[j])
+    return _fma(scale, u, scale)
+
+
+@njit(cache=CACHE, fastmath=FASTMATH, inline="always")
+def _fast_log(a):
+    """ln a for float64 a > 0 within an ulp or two (libm ``log`` for a zero, negative, subnormal,
+    infinite or NaN). a = 2^k z, z = c (1 + r) as in ``_fast_pow`` (|r| < 0.002), ln a =
+    (k + h) ln 2 + log1p(r), log1p(r) from its series to order 7 (truncation < 1e-22)."""
+    if not (a >= FAST_ARG_MIN and a < np.inf):
+        return math.log(a)
+    ix = _as_int64(a)
+    tmp = ix - _OFF
+    i = (tmp >> (52 - LOG_TABLE_BITS)) & (_LOG_N - 1)
+    k = tmp >> 52
+    z = _as_float64(ix - (k << 52))
+    r = _fma(z, _LOG_INVC_LO[i], _fma(z, _LOG_INVC[i], -1.0))
+    t = float(k) + _LOG2_C[i]  # exact
+    r2 = r * r
+    # log1p(r) = r - r^2/2 + r^3/3 - r^4/4 + r^5/5 - r^6/6 + r^7/7, by Estrin's scheme
+    p = _fma(r2, _fma(r2, _fma(r2, 1.0 / 7.0 * r - 1.0 / 6.0, _fma(r, 0.2, -0.25)),
+                      _fma(r, 1.0 / 3.0, -0.5)), r)
+    return _fma(t, _LN2_HI, _fma(t, _LN2_LO, p))

@@ -13,7 +13,8 @@ Terms used here and in ``solver.contact`` / ``solver.walls``:
   *support point* ``p(d)`` that attains it. For ``n1 == n2 = n`` both are closed form (``q = n/(n-1)``):
   ``h = (|A d_x|^q + |B d_y|^q)^{1/q}``, ``p = (A sgn d_x (|A d_x|/h)^{q-1}, B sgn d_y (|B d_y|/h)^{q-1})``.
   For ``n1 != n2`` the Lagrange condition reduces to one convex increasing equation in ``s = ln mu``
-  (research/superellipse-dem.md §5), solved by Newton from the right, which converges monotonically.
+  (research/superellipse-dem.md §5), solved by a bracketed Halley iteration on table-driven
+  ``exp``/``log`` (``solver.fastpow``).
 - *exact AABB* half-widths ``hx = h(R^T e_x)``, ``hy = h(R^T e_y)`` of the rotated shape (the paper's
   bounding rectangle, axis-aligned as DESIGN.md §3 asks).
 - *bounding radius*: ``max |p|`` over the boundary (exact, not a safe over-estimate).
@@ -59,7 +60,7 @@ import numpy as np
 from numba import njit
 
 from solver._jit import CACHE, FASTMATH
-from solver.fastpow import _fast_pow
+from solver.fastpow import _fast_exp, _fast_log, _fast_pow
 
 __all__ = [
     "area",
@@ -74,13 +75,17 @@ __all__ = [
     "check_shapes",
     "SUPPORT_MAX_ITER",
     "SUPPORT_TOL",
+    "SUPPORT_HALLEY_STEP",
     "POW_FAST_MAX",
 ]
 
-#: Newton iterations allowed for the n1 != n2 support point (monotone; ~6 suffice for n <= 12).
+#: Iterations allowed for the n1 != n2 support point (bracketed Halley; ~3-4 suffice for n <= 25).
 SUPPORT_MAX_ITER = 60
-#: Convergence tolerance on the step in s = ln(mu) of the n1 != n2 support Newton (relative error in p).
+#: Tolerance on a Newton step in t = ln(mu a) of the n1 != n2 support solve (relative error in p).
 SUPPORT_TOL = 1e-14
+#: A Halley step in t at most this ends the n1 != n2 support solve (remaining error ~step³ << 1e-16).
+SUPPORT_HALLEY_STEP = 1e-6
+_LN2 = math.log(2.0)
 #: Samples of the quarter boundary scanned before the golden-section refinement of the bounding radius.
 _RADIUS_SCAN = 128
 #: Largest 4·exponent taken by the multiplication fast path of ``_pow_pos`` (exponents up to 16).
@@ -302,9 +307,7 @@ def _support_dual(A, B, n, ax, by, dx, dy):
 def _support_local(A, B, n1, n2, dx, dy):
     """Support point (px, py) [m] and value h [m] of the centred shape for a local unit direction.
 
-    n1 == n2: closed form (dual norm). n1 != n2: Newton on the convex increasing
-    g(s) = exp(p1 (s + ln a)) + exp(p2 (s + ln b)) - 1, a = A|dx|/n1, b = B|dy|/n2, p_i = n_i/(n_i - 1),
-    from s0 = min(-ln a, -ln b) where g >= 0, so the iterates decrease monotonically to the root.
+    n1 == n2: closed form (dual norm). n1 != n2: ``_support_mixed``.
     """
     ax = abs(A * dx)
     by = abs(B * dy)
@@ -320,22 +323,63 @@ def _support_local(A, B, n1, n2, dx, dy):
             h = math.sqrt(ax * ax + by * by)
             return A * A * dx / h, B * B * dy / h, h
         return _support_dual(A, B, n, ax, by, dx, dy)
-    la = math.log(ax / n1)
-    lb = math.log(by / n2)
+    return _support_mixed(A, B, n1, n2, ax, by, dx, dy)
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _support_mixed(A, B, n1, n2, ax, by, dx, dy):
+    """Support point and value for n1 != n2, ax = |A dx| > 0, by = |B dy| > 0.
+
+    With a = ax/n1, b = by/n2, p_i = n_i/(n_i - 1) and t = ln(mu a) (mu the Lagrange factor),
+    |x/A| = exp(t/(n1 - 1)), |y/B| = exp((t + dl)/(n2 - 1)), dl = ln(b/a) (one ``log`` of the ratio,
+    so neither point coordinate suffers a cancellation), and t is the root of the convex increasing
+    g(t) = e1 + e2 - 1, e1 = exp(p1 t), e2 = exp(p2 (t + dl)). The root lies in [t_lo, t_hi],
+    t_hi = min(0, -dl) (one term is 1, g >= 0), t_lo = min(-ln2/p1, -dl - ln2/p2) (both terms <= 1/2).
+    Halley's method from t_hi (g' and g'' come with g, no further ``exp``; one division:
+    2 g g' / (2 g'² - g g''); Newton's g/g' where Halley's denominator is below g'²), kept in the
+    bracket (a step leaving it is replaced by Newton's, else by bisection), until a Halley step
+    <= ``SUPPORT_HALLEY_STEP`` (remaining error ~step³ < 1e-17) or any step <= ``SUPPORT_TOL``
+    (~3 iterations for n in [1.3, 25]). ``exp`` and ``log`` are ``solver.fastpow._fast_exp`` /
+    ``_fast_log`` (an ulp or two, shorter latency than libm's).
+    """
+    ratio = (by * n1) / (ax * n2)
+    if 1e-300 < ratio < 1e300:
+        dl = _fast_log(ratio)
+    else:  # a direction within ~1e-300 of an axis: the ratio over- or underflows
+        dl = math.log(by / n2) - math.log(ax / n1)
     p1 = n1 / (n1 - 1.0)
     p2 = n2 / (n2 - 1.0)
-    s = min(-la, -lb)
+    hi = min(0.0, -dl)
+    lo = min(-_LN2 / p1, -dl - _LN2 / p2)
+    t = hi
     for _ in range(SUPPORT_MAX_ITER):
-        e1 = math.exp(p1 * (s + la))
-        e2 = math.exp(p2 * (s + lb))
+        e1 = _fast_exp(p1 * t)
+        e2 = _fast_exp(p2 * (t + dl))
         g = e1 + e2 - 1.0
-        ds = g / (p1 * e1 + p2 * e2)
-        s -= ds
-        if abs(ds) <= SUPPORT_TOL or g <= 0.0:
+        g1 = p1 * e1 + p2 * e2
+        g2 = p1 * p1 * e1 + p2 * p2 * e2
+        if g > 0.0:
+            hi = t
+        elif g < 0.0:
+            lo = t
+        else:
             break
-    # |x/A| = (mu a)^(1/(n1-1)) = exp((s + la)/(n1 - 1))
-    px = A * math.copysign(math.exp((s + la) / (n1 - 1.0)), dx)
-    py = B * math.copysign(math.exp((s + lb) / (n2 - 1.0)), dy)
+        gg = g1 * g1
+        den = 2.0 * gg - g * g2
+        cubic = den > gg
+        st = (2.0 * g * g1) / den if cubic else g / g1
+        tn = t - st
+        if not (lo <= tn <= hi):
+            tn = t - g / g1
+            cubic = False
+            if not (lo <= tn <= hi):
+                tn = 0.5 * (lo + hi)
+        st = t - tn
+        t = tn
+        if abs(st) <= (SUPPORT_HALLEY_STEP if cubic else SUPPORT_TOL):
+            break
+    px = A * math.copysign(_fast_exp(t / (n1 - 1.0)), dx)
+    py = B * math.copysign(_fast_exp((t + dl) / (n2 - 1.0)), dy)
     return px, py, px * dx + py * dy
 
 
