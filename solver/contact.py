@@ -337,7 +337,14 @@ def _chart_inv(lx, ly, A, B, n1, n2, k1, k2):
     """Chart parameter tau in [0, 4) of a local point on (or near) the boundary."""
     ax = abs(lx) / A
     ay = abs(ly) / B
-    if _powabs(ay, n2) <= _powabs(ax, n1):
+    return _tau_in_half(lx, ly, ax, ay, _powabs(ay, n2) <= _powabs(ax, n1), k1, k2)
+
+
+@njit(cache=CACHE, fastmath=FASTMATH, inline="always")
+def _tau_in_half(lx, ly, ax, ay, y_half, k1, k2):
+    """tau in [0, 4) of the local point (lx, ly), ax = |lx| / A, ay = |ly| / B, in the chart half
+    chosen by the caller (y_half: the half parametrised by y, near the x axis; else by x)."""
+    if y_half:
         r0 = 0.5 * ay / k2
     else:
         r0 = 1.0 - 0.5 * ax / k1
@@ -655,18 +662,7 @@ def _seed_tau(lx, ly, A, B, k1, k2):
     chart point at tau is evaluated exactly before any decision."""
     ax = abs(lx) / A
     ay = abs(ly) / B
-    if ay <= k2:
-        r0 = 0.5 * ay / k2
-    else:
-        r0 = 1.0 - 0.5 * ax / k1
-    r0 = min(max(r0, 0.0), 1.0)
-    if ly >= 0.0:
-        if lx > 0.0 or (lx == 0.0 and ly == 0.0):
-            return r0
-        return 2.0 - r0
-    if lx <= 0.0:
-        return 2.0 + r0
-    return 4.0 - r0 if r0 > 0.0 else 0.0
+    return _tau_in_half(lx, ly, ax, ay, ay <= k2, k1, k2)
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
