@@ -396,3 +396,24 @@ def place_pair(rng, shape_i, shape_j, gap, n=2048):
     ci = rng.uniform(-1.0, 1.0, 2)
     cj = ci + (s + gap) * u
     return np.array([ci[0], ci[1], th_i]), np.array([cj[0], cj[1], th_j])
+
+
+def overlapping_pairs(rng, combos, count, size=1.0):
+    """``count`` seeded random overlapping pairs, the (family_i, family_j) of ``combos`` taken in
+    turn (``random_shape``), overlaps 1e-5 .. 20 % of the smaller semi-minor axis (``place_pair``),
+    each with its high-precision chord reference; only pairs whose boundaries cross twice are kept.
+    Returns a list of ``(pose_i, shape_i, pose_j, shape_j, ref, depth / size)``."""
+    out = []
+    while len(out) < count:
+        fi, fj = combos[len(out) % len(combos)]
+        si = random_shape(rng, fi, size=size)
+        sj = random_shape(rng, fj, size=size)
+        smin = min(si[1], sj[1])
+        depth = smin * 10 ** rng.uniform(-5, math.log10(0.2))
+        pi, pj = place_pair(rng, si, sj, -depth)
+        ref = chord_contact(pi, si, pj, sj)
+        if ref is None or ref["crossings"] != 2:
+            continue
+        out.append((pi, si, pj, sj, ref, depth / smin))
+    return out
+

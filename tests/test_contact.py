@@ -21,21 +21,9 @@ def _angle(a, b):
 def pairs():
     """Seeded random overlapping pairs over all families, overlaps 1e-5 .. 20 % of the smaller size,
     with their high-precision chord reference (only 2-crossing pairs are kept)."""
-    rng = np.random.default_rng(RNG_SEED)
-    out = []
     fams = naive.FAMILIES
-    while len(out) < 72:
-        k = len(out)
-        si = naive.random_shape(rng, fams[k % 4])
-        sj = naive.random_shape(rng, fams[(k // 4) % 4])
-        size = min(si[1], sj[1])
-        depth = size * 10 ** rng.uniform(-5, math.log10(0.2))
-        pi, pj = naive.place_pair(rng, si, sj, -depth)
-        ref = naive.chord_contact(pi, si, pj, sj)
-        if ref is None or ref["crossings"] != 2:
-            continue
-        out.append((pi, si, pj, sj, ref, depth / size))
-    return out
+    combos = [(fams[k % 4], fams[(k // 4) % 4]) for k in range(16)]
+    return naive.overlapping_pairs(np.random.default_rng(RNG_SEED), combos, 72)
 
 
 def _stack(pairs):

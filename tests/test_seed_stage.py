@@ -308,22 +308,10 @@ def _cold(pi, si, pj, sj, method_id):
 def real_exponent_pairs():
     """Overlapping pairs of real-exponent shapes (mixed x mixed, super x mixed, disc/ellipse x mixed),
     overlaps 1e-5 .. 20 % of the smaller size, with the high-precision chord reference."""
-    rng = np.random.default_rng(RNG_SEED + 7)
     combos = [("mixed", "mixed"), ("super", "mixed"), ("mixed", "super"), ("ellipse", "mixed"),
               ("disc", "mixed"), ("super", "super")]
-    out = []
-    while len(out) < 36:
-        fi, fj = combos[len(out) % len(combos)]
-        si = naive.random_shape(rng, fi, size=1e-3)
-        sj = naive.random_shape(rng, fj, size=1e-3)
-        size = min(si[1], sj[1])
-        depth = size * 10 ** rng.uniform(-5, math.log10(0.2))
-        pi, pj = naive.place_pair(rng, si, sj, -depth)
-        ref = naive.chord_contact(pi, si, pj, sj)
-        if ref is None or ref["crossings"] != 2:
-            continue
-        out.append((pi, si, pj, sj, ref))
-    return out
+    pairs = naive.overlapping_pairs(np.random.default_rng(RNG_SEED + 7), combos, 36, size=1e-3)
+    return [p[:5] for p in pairs]
 
 
 def test_cold_intersection_on_real_exponents_matches_the_chord_reference(real_exponent_pairs):
