@@ -303,6 +303,10 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
         raise
     except Exception as exc:
         writer.finish("failed", f"{type(exc).__name__}: {exc}", wall_s=time.perf_counter() - t_wall)
+        from solver.errors import SolverError
+
+        if isinstance(exc, SolverError):  # the scene or its drawing asks what the engine cannot run
+            raise PipelineError(f"{scene_path or run_dir}: {exc}") from None
         raise
     wall = time.perf_counter() - t_wall
     status = result.status

@@ -8,6 +8,7 @@ on a real Dask cluster (a LocalCluster on this machine); nothing is mocked.
 from __future__ import annotations
 
 import json
+import math
 import os
 import signal
 import subprocess
@@ -177,6 +178,30 @@ def test_bad_scene_value_is_one_line(tmp_path):
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and "parts.wheel.motion.rpm" in lines[0] and scene.name in lines[0]
+
+
+def test_too_many_walls_at_one_point_is_one_line(tmp_path):
+    """Ten lines of the casing ending at one point (the engine's joint rule links at most nine
+    walls there): `seedsim run` refuses the scene with one line naming it, the point and the
+    limit, not a traceback."""
+    import ezdxf
+
+    doc = ezdxf.readfile(SAMPLES / "outer_cell_wheel_a.dxf")
+    msp = doc.modelspace()
+    for k in range(10):
+        a = 2.0 * math.pi * k / 10
+        msp.add_line((150.0, 150.0), (150.0 + 20.0 * math.cos(a), 150.0 + 20.0 * math.sin(a)),
+                     dxfattribs={"layer": "HOUSING"})
+    dxf = tmp_path / "star.dxf"
+    doc.saveas(dxf)
+    scene = tiny_scene(tmp_path)
+    scene.write_text(scene.read_text().replace((SAMPLES / "outer_cell_wheel_a.dxf").as_posix(),
+                                               dxf.as_posix()))
+    r = seedsim("run", scene, "-q", "--no-output")
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1, r.stderr
+    assert scene.name in lines[0] and "(0.15, 0.15) m" in lines[0] and "at most 9 walls" in lines[0]
 
 
 def _final_state(run_dir: Path):
