@@ -848,6 +848,16 @@ def _part_frame(x, y, thi, p, mov, part_center, ppose, pcs):
     return c, s, c * ux + s * uy + cx, -s * ux + c * uy + cy, thi - ppose[p, 0]
 
 
+@njit(cache=CACHE, fastmath=FASTMATH, inline="always")
+def _entry_of(ww, e0, nk, w):
+    """Index k (0 <= k < nk) of wall w among a particle's wall entries ww[e0:e0 + nk] (each wall
+    is listed at most once per particle), or -1."""
+    for k in range(nk):
+        if ww[e0 + k] == w:
+            return k
+    return -1
+
+
 @njit(cache=EXT_CACHE, fastmath=FASTMATH)
 def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, alive, minsemi,
                wstart, ww, whist, wwarm, wcode, frc, trq, wall_kind, wall_params, wall_part,
@@ -1039,13 +1049,12 @@ def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
                     if fl & JOINT_SMOOTH:
                         continue
                     w2 = v >> 4
-                    for k2 in range(nk):
-                        if ww[e0 + k2] == w2 and gs[k2, 0] > 0.0:
-                            z = _joint_zone(wall_kind[w], wall_params[w], wall_kind[w2],
-                                            wall_params[w2], fl, gs[k, 10], gs[k, 11])
-                            if z == ZONE_WRONG_SELF:
-                                gs[k, 14] = 0.0
-                            break
+                    k2 = _entry_of(ww, e0, nk, w2)
+                    if k2 >= 0 and gs[k2, 0] > 0.0:
+                        z = _joint_zone(wall_kind[w], wall_params[w], wall_kind[w2],
+                                        wall_params[w2], fl, gs[k, 10], gs[k, 11])
+                        if z == ZONE_WRONG_SELF:
+                            gs[k, 14] = 0.0
         for k in range(nk):
             if gs[k, 14] == 0.0:
                 continue
@@ -1058,12 +1067,10 @@ def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
                         break
                     w2 = v >> 4
                     e2 = (v >> 3) & 1
-                    for k2 in range(nk):
-                        if ww[e0 + k2] != w2 or gs[k2, 14] == 0.0:
-                            continue
+                    k2 = _entry_of(ww, e0, nk, w2)
+                    if k2 >= 0 and gs[k2, 14] != 0.0:
                         if gs[k2, 6] < 0.0 or (gs[k2, 6] == e2 and w2 < w):
                             gs[k, 14] = -1.0
-                        break
             elif gs[k, 13] >= 0.0:
                 for end in range(2):
                     if gs[k, 13] != 2.0 and gs[k, 13] != end:
@@ -1078,23 +1085,22 @@ def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
                         smooth = (fl & JOINT_SMOOTH) != 0
                         if smooth and gs[k, 7] < 0.0:
                             continue  # the smooth rule is the chord rule of the general path
-                        for k2 in range(nk):
-                            if ww[e0 + k2] != w2 or gs[k2, 14] == 0.0:
-                                continue
-                            col = 7 if smooth else 13
-                            if gs[k2, 6] < 0.0 and (gs[k2, col] == 2.0 or gs[k2, col] == e2):
-                                tie = gs[k2, 1] == gs[k, 1] and w2 < w
-                                if smooth:
-                                    drop = gs[k2, 1] > gs[k, 1] or tie
-                                elif _joint_zone(wall_kind[w], wall_params[w], wall_kind[w2],
-                                                 wall_params[w2], fl, gs[k, 10],
-                                                 gs[k, 11]) == ZONE_BEYOND_BOTH:
-                                    drop = gs[k2, 1] < gs[k, 1] or tie
-                                else:
-                                    drop = False
-                                if drop:
-                                    gs[k, 14] = -1.0
-                            break
+                        k2 = _entry_of(ww, e0, nk, w2)
+                        if k2 < 0 or gs[k2, 14] == 0.0:
+                            continue
+                        col = 7 if smooth else 13
+                        if gs[k2, 6] < 0.0 and (gs[k2, col] == 2.0 or gs[k2, col] == e2):
+                            tie = gs[k2, 1] == gs[k, 1] and w2 < w
+                            if smooth:
+                                drop = gs[k2, 1] > gs[k, 1] or tie
+                            elif _joint_zone(wall_kind[w], wall_params[w], wall_kind[w2],
+                                             wall_params[w2], fl, gs[k, 10],
+                                             gs[k, 11]) == ZONE_BEYOND_BOTH:
+                                drop = gs[k2, 1] < gs[k, 1] or tie
+                            else:
+                                drop = False
+                            if drop:
+                                gs[k, 14] = -1.0
         for k in range(nk):
             if gs[k, 14] <= 0.0 and gs[k, 0] > 0.0:
                 gs[k, 0] = 0.0

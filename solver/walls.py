@@ -1115,18 +1115,22 @@ def _curve_side(kind, params, x, y):
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
-def _wall_end(kind, params, end):
-    """(x, y) [m] of a wall's first (end 0) or last (end 1) end, as `wall_endpoints`."""
-    if kind == WALL_SEGMENT:
-        return params[2 * end], params[2 * end + 1]
-    if kind == WALL_ARC:
-        a = params[3 + end]
-        return params[0] + params[2] * math.cos(a), params[1] + params[2] * math.sin(a)
-    t = params[5 + end]
+def _curve_point(kind, params, t):
+    """(x, y) [m] of a circular (angle t [rad]) or elliptic (parameter t) arc's curve."""
     ct = math.cos(t)
     st = math.sin(t)
+    if kind == WALL_ARC:
+        return params[0] + params[2] * ct, params[1] + params[2] * st
     return (params[0] + params[2] * ct - params[4] * params[3] * st,
             params[1] + params[3] * ct + params[4] * params[2] * st)
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _wall_end(kind, params, end):
+    """(x, y) [m] of a wall's first (end 0) or last (end 1) end (`wall_endpoints`)."""
+    if kind == WALL_SEGMENT:
+        return params[2 * end], params[2 * end + 1]
+    return _curve_point(kind, params, params[(3 if kind == WALL_ARC else 5) + end])
 
 
 #: `_joint_zone` results: smooth joint / seed centre in the wedge (concave, both faces real) /
@@ -1247,16 +1251,8 @@ def wall_endpoints(wall_kind, wall_params):
     kind, p = _check_walls(wall_kind, wall_params)
     out = np.zeros((len(kind), 2, 2))
     for w, k in enumerate(kind):
-        if k == WALL_SEGMENT:
-            out[w] = p[w, 0:4].reshape(2, 2)
-        elif k == WALL_ARC:
-            for e, a in enumerate((p[w, 3], p[w, 4])):
-                out[w, e] = (p[w, 0] + p[w, 2] * math.cos(a), p[w, 1] + p[w, 2] * math.sin(a))
-        else:
-            mx, my, ratio = p[w, 2], p[w, 3], p[w, 4]
-            for e, t in enumerate((p[w, 5], p[w, 6])):
-                out[w, e] = (p[w, 0] + mx * math.cos(t) - ratio * my * math.sin(t),
-                             p[w, 1] + my * math.cos(t) + ratio * mx * math.sin(t))
+        for e in range(2):
+            out[w, e] = _wall_end(int(k), p[w], e)
     return out
 
 
@@ -1303,12 +1299,8 @@ def _span_mid(kind, p):
     """A point [m] in the middle of a wall's span (setup only)."""
     if kind == WALL_SEGMENT:
         return 0.5 * (p[0:2] + p[2:4])
-    if kind == WALL_ARC:
-        a = 0.5 * (p[3] + p[4])
-        return np.array((p[0] + p[2] * math.cos(a), p[1] + p[2] * math.sin(a)))
-    t = 0.5 * (p[5] + p[6])
-    return np.array((p[0] + p[2] * math.cos(t) - p[4] * p[3] * math.sin(t),
-                     p[1] + p[3] * math.cos(t) + p[4] * p[2] * math.sin(t)))
+    j = 3 if kind == WALL_ARC else 5
+    return np.array(_curve_point(int(kind), p, 0.5 * (p[j] + p[j + 1])))
 
 
 def wall_joints(wall_kind, wall_params, wall_part=None, tol=JOINT_TOL):
