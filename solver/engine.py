@@ -459,18 +459,23 @@ def _run_chunk(nsteps, step0, init, PT, NL, WL, WG, PR, TB, SN, fpar, ipar, coun
             _parts_at((step + 2) * dt, part_motion, part_t, part_omega, part_vel, kphi, koff,
                       ppose, pcs)
         if par:
-            dmax = _kick_predict_par(n, nblk, blk, dt, pos, vel, om, frc, trq, inv_m, inv_i,
-                                     alive, xnew, pos_ref, part_center, ppose, pcs, pose_ref,
-                                     pmoving)
+            dmax, clean = _kick_predict_par(n, nblk, blk, dt, pos, vel, om, frc, trq, inv_m,
+                                            inv_i, alive, xnew, pos_ref, part_center, ppose, pcs,
+                                            pose_ref, pmoving, th, domain)
         else:
-            dmax = _kick_predict_range(0, n, dt, pos, vel, om, frc, trq, inv_m, inv_i, alive,
-                                       xnew, pos_ref, part_center, ppose, pcs, pose_ref, pmoving)
+            dmax, clean = _kick_predict_range(0, n, dt, pos, vel, om, frc, trq, inv_m, inv_i,
+                                              alive, xnew, pos_ref, part_center, ppose, pcs,
+                                              pose_ref, pmoving, th, domain)
         counters[0] += 1
         if not ok and (ipar[11] == 0 or counters[10] == FAIL_NAN):
             return k + 1
-        if not _end_of_step(n, t0, dt, pos, th, vel, om, pos_prev, alive, ids, rm_reason, domain,
-                            sensor_line, sensor_remove, has_sensors, events, counters):
-            return k + 1
+        # without sensors, a clean screen (all finite, all inside the domain) leaves the
+        # end-of-step pass nothing to do: skip its sweep over the seeds
+        if has_sensors or not clean:
+            if not _end_of_step(n, t0, dt, pos, th, vel, om, pos_prev, alive, ids, rm_reason,
+                                domain, sensor_line, sensor_remove, has_sensors, events,
+                                counters):
+                return k + 1
         if not ok:  # a jam, for the driver to take out (on_jam = "remove")
             return k + 1
         if has_sensors and counters[9] + n * S > ecap:

@@ -101,42 +101,69 @@ def _predict_range(lo, hi, dt, pos, vel, frc, inv_m, alive, xnew, pos_ref,
 
 @njit(cache=CACHE, fastmath=FASTMATH)
 def _kick_predict_range(lo, hi, dt, pos, vel, om, frc, trq, inv_m, inv_i, alive, xnew, pos_ref,
-                        part_center, ppose, pcs, pose_ref, pmoving):
+                        part_center, ppose, pcs, pose_ref, pmoving, th, domain):
     """Second kick of this step fused with the prediction of the next one (the same arithmetic
-    as `_kick_range` followed by `_predict_range`, so chunking never changes a bit)."""
+    as `_kick_range` followed by `_predict_range`, so chunking never changes a bit), and the
+    screen of the end-of-step checks on the values it has in hand.
+
+    th (n,) [rad]; domain (4,) [m] xmin, ymin, xmax, ymax. Returns (dmax [m^2], clean): clean is
+    False when a live seed's x, y, v, w or theta is not finite (their running sum is then not
+    finite; an overflow of the sum alone also says False) or its centre is outside the domain.
+    When clean is True, `sensors._end_of_step` without sensors would find nothing to do.
+    """
     hdt = 0.5 * dt
     dmax = 0.0
+    tot = 0.0
+    outside = False
+    x0 = domain[0]
+    y0 = domain[1]
+    x1 = domain[2]
+    y1 = domain[3]
     for i in range(np.uint64(lo), np.uint64(hi)):
         if alive[i] == 0:
             xnew[i, 0] = pos[i, 0]
             xnew[i, 1] = pos[i, 1]
             continue
-        vel[i, 0] = vel[i, 0] + hdt * frc[i, 0] * inv_m[i]
-        vel[i, 1] = vel[i, 1] + hdt * frc[i, 1] * inv_m[i]
-        om[i] = om[i] + hdt * trq[i] * inv_i[i]
+        vx = vel[i, 0] + hdt * frc[i, 0] * inv_m[i]
+        vy = vel[i, 1] + hdt * frc[i, 1] * inv_m[i]
+        w = om[i] + hdt * trq[i] * inv_i[i]
+        vel[i, 0] = vx
+        vel[i, 1] = vy
+        om[i] = w
+        x = pos[i, 0]
+        y = pos[i, 1]
+        tot += x + y + vx + vy + w + th[i]
+        outside |= (x < x0) | (x > x1) | (y < y0) | (y > y1)
         d2 = _predict_one(i, dt, pos, vel, frc, inv_m, xnew, pos_ref, part_center, ppose, pcs,
                           pose_ref, pmoving)
         if d2 > dmax:
             dmax = d2
-    return dmax
+    return dmax, tot - tot == 0.0 and not outside
 
 
 @njit(cache=CACHE, fastmath=FASTMATH, parallel=True)
 def _kick_predict_par(n, nblk, blk, dt, pos, vel, om, frc, trq, inv_m, inv_i, alive, xnew,
-                      pos_ref, part_center, ppose, pcs, pose_ref, pmoving):
-    """Parallel `_kick_predict_range` over nblk blocks; blk (nblk,) receives the block maxima."""
+                      pos_ref, part_center, ppose, pcs, pose_ref, pmoving, th, domain):
+    """Parallel `_kick_predict_range` over nblk blocks; blk (nblk,) receives the block maxima.
+    Returns (dmax, clean) over all blocks."""
     bs = (n + nblk - 1) // nblk
+    unclean = 0
     for b in prange(nblk):
         lo = b * bs
         hi = min(n, lo + bs)
-        blk[b] = _kick_predict_range(lo, hi, dt, pos, vel, om, frc, trq, inv_m, inv_i, alive,
-                                     xnew, pos_ref, part_center, ppose, pcs, pose_ref,
-                                     pmoving) if lo < hi else 0.0
+        d = 0.0
+        c = True
+        if lo < hi:
+            d, c = _kick_predict_range(lo, hi, dt, pos, vel, om, frc, trq, inv_m, inv_i, alive,
+                                       xnew, pos_ref, part_center, ppose, pcs, pose_ref, pmoving,
+                                       th, domain)
+        blk[b] = d
+        unclean += 0 if c else 1
     m = 0.0
     for b in range(nblk):
         if blk[b] > m:
             m = blk[b]
-    return m
+    return m, unclean == 0
 
 
 @njit(cache=CACHE, fastmath=FASTMATH, inline="always")

@@ -8,6 +8,9 @@ the step), `direction` = side(q). A seed whose centre leaves `domain` [xmin, ymi
 removed (after any sensor event of the same step).
 
 Kernel `_end_of_step(...)` runs serially after the second kick (events append to one buffer).
+In a scene without sensors it runs only when the second kick's screen
+(`integrate._kick_predict_range`: the state's running sum not finite, or a centre outside the
+domain) says it has something to find.
 """
 
 from __future__ import annotations

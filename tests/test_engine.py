@@ -86,6 +86,29 @@ def test_conservation_births_sensor_removal_and_domain_exit():
     assert all(e[7] == -1 for e in events)  # crossed downwards: to the right of (-0.02,0)->(0.02,0)
 
 
+@pytest.mark.parametrize("threads", [1, 2])
+def test_domain_exit_without_sensors(threads):
+    """Without sensors the end-of-step pass runs only when the kick's screen flags a seed (not
+    finite, or outside the domain): four seeds in free flight leave through the four sides, each
+    removed at the step its centre crossed, and a fifth stays."""
+    p0 = np.array([[0.0, 0.0], [0.0, 0.02], [0.015, 0.0], [-0.015, 0.01], [-0.005, 0.03]])
+    v = np.array([[1.0, 0.0], [-2.0, 0.0], [0.0, 1.4], [0.0, -0.9], [0.1, 0.1]])
+    lo, hi = np.array([-0.0305, -0.0105]), np.array([0.0205, 0.0405])
+    m = make_model(p0, vel=v, gravity=(0.0, 0.0), domain=(*lo, *hi), duration=0.03,
+                   output_interval=1e-3, threads=threads)
+    frames = []
+    res = simulate(m, on_frame=frames.append)
+    assert res.status == "finished" and res.counters["left_domain"] == 4
+    # ballistic exits x = p0 + v t (paths more than two radii apart), none near a frame time
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_side = np.where(v > 0, (hi - p0) / v, np.where(v < 0, (lo - p0) / v, np.inf))
+    t_exit = t_side.min(axis=1)
+    assert np.all(t_exit[:4] < 0.03) and t_exit[4] > 0.03
+    assert np.all(np.abs(t_exit[:4] / 1e-3 - np.round(t_exit[:4] / 1e-3)) > 0.02)
+    for f in frames:
+        assert np.array_equal(f.alive, f.t < t_exit), f.t
+
+
 def test_birth_waits_while_the_spot_is_occupied():
     """Seed 1 is due at 1 ms on top of seed 0 (resting on the floor): it is born only once seed 0
     has been pushed away... here seed 0 never moves, so seed 1 stays unborn."""
