@@ -56,12 +56,14 @@ class CompileInfo(dict):
 def _walls(scene: Scene, mat_index: dict):
     from solver.model import WALL_ARC, WALL_ELLIPSE_ARC, WALL_SEGMENT
 
-    kinds, params, part, mat = [], [], [], []
+    kinds, params, part, mat, layer = [], [], [], [], []
     prims_by_part = {}
     for p, (pname, pspec) in enumerate(scene.spec.parts.items()):
         prims = []
         for lname in scene.part_layers[pname]:
-            prims += layer_primitives(scene.drawing.layers[lname])
+            lp = layer_primitives(scene.drawing.layers[lname])
+            prims += lp
+            layer += [lname] * len(lp)
         prims_by_part[pname] = prims
         for prim in prims:
             row = np.zeros(8)
@@ -81,8 +83,27 @@ def _walls(scene: Scene, mat_index: dict):
             params.append(row)
             part.append(p)
             mat.append(mat_index[pspec.material])
-    return (np.asarray(kinds, dtype=np.int64), np.asarray(params, dtype=np.float64).reshape(-1, 8),
-            np.asarray(part, dtype=np.int64), np.asarray(mat, dtype=np.int64), prims_by_part)
+    out = (np.asarray(kinds, dtype=np.int64), np.asarray(params, dtype=np.float64).reshape(-1, 8),
+           np.asarray(part, dtype=np.int64), np.asarray(mat, dtype=np.int64), prims_by_part)
+    _check_joints(scene, out[0], out[1], out[2], layer)
+    return out
+
+
+def _check_joints(scene: Scene, kinds, params, part, layer):
+    """The engine links at most ``JOINT_MAX + 1`` wall ends at one point of a part (its
+    convex / concave corner rule); refuse a drawing with more there, naming the part, the layers
+    and the point, before any seed is placed."""
+    from solver.walls import JOINT_MAX, JointError, wall_joints
+
+    try:
+        wall_joints(kinds, params, part)
+    except JointError as exc:
+        pname = list(scene.spec.parts)[exc.part]
+        layers = ", ".join(dict.fromkeys(layer[w] for w in exc.walls))
+        x, y = exc.point
+        raise SceneError(f"{scene.label}: parts.{pname}: {len(exc.walls)} walls on layer(s) {layers} "
+                         f"end at ({x:.9g}, {y:.9g}) m; at most {JOINT_MAX + 1} walls may meet at "
+                         "one point: join or split them in the drawing") from None
 
 
 def _bbox(prims):

@@ -140,8 +140,8 @@ from solver.shapes import _dir_derivs_inv, _grad_local, _support_local, check_sh
 
 __all__ = ["wall_contact_batch", "wall_bbox", "wall_endpoints", "wall_tangents", "wall_joints",
            "joint_kind", "WALL_MARCH_MAX", "WALL_SCAN", "WALL_SCAN_CONE", "JOINT_TOL",
-           "SMOOTH_JOINT_DEG", "JOINT_MAX", "JOINT_SMOOTH", "JOINT_WEDGE_SELF", "JOINT_WEDGE_OTHER",
-           "JOINT_CONCAVE", "JOINT_CONVEX", "JOINT_SMOOTH_KIND"]
+           "SMOOTH_JOINT_DEG", "JOINT_MAX", "JointError", "JOINT_SMOOTH", "JOINT_WEDGE_SELF",
+           "JOINT_WEDGE_OTHER", "JOINT_CONCAVE", "JOINT_CONVEX", "JOINT_SMOOTH_KIND"]
 
 #: Bound on the marching steps that bracket a crossing along an arc (step doubles each time).
 WALL_MARCH_MAX = 64
@@ -1303,6 +1303,21 @@ def _span_mid(kind, p):
     return np.array(_curve_point(int(kind), p, 0.5 * (p[j] + p[j + 1])))
 
 
+class JointError(ValueError):
+    """More than ``JOINT_MAX + 1`` walls of one part end at one point (``wall_joints``).
+
+    Attributes: walls (list of wall indices), part (part index), point ((x, y) [m]), so that a
+    caller that knows the walls' layers can name them."""
+
+    def __init__(self, walls, part, point):
+        self.walls = list(walls)
+        self.part = part
+        self.point = point
+        names = ", ".join(str(w) for w in self.walls)
+        super().__init__(f"walls {names} (part {part}) all end at ({point[0]:.9g}, {point[1]:.9g}) m: "
+                         f"at most {JOINT_MAX + 1} walls may meet at one joint")
+
+
 def wall_joints(wall_kind, wall_params, wall_part=None, tol=JOINT_TOL):
     """Every other wall sharing each wall end (on the same part), for the engine's joint rule.
 
@@ -1321,7 +1336,8 @@ def wall_joints(wall_kind, wall_params, wall_part=None, tol=JOINT_TOL):
         in the module docstring).
 
     Raises:
-        ValueError: more than JOINT_MAX + 1 walls meet at one point (names the walls and the point).
+        JointError (a ValueError): more than JOINT_MAX + 1 walls meet at one point (names the walls
+            and the point).
     """
     kind, p = _check_walls(wall_kind, wall_params)
     W = len(kind)
@@ -1362,10 +1378,8 @@ def wall_joints(wall_kind, wall_params, wall_part=None, tol=JOINT_TOL):
             if d <= tol and (wc not in near or d < near[wc][0]):
                 near[wc] = (d, int(c % 2))
         if len(near) > JOINT_MAX:
-            names = ", ".join(str(w) for w in sorted([int(wa), *near]))
-            raise ValueError(f"walls {names} (part {part[wa]}) all end at ({ends[a, 0]:.9g}, "
-                             f"{ends[a, 1]:.9g}) m: at most {JOINT_MAX + 1} walls may meet at one "
-                             "joint")
+            raise JointError(sorted([int(wa), *near]), int(part[wa]),
+                             (float(ends[a, 0]), float(ends[a, 1])))
         away = tan[wa, ea] * (1.0 if ea == 0 else -1.0)  # leaves the joint along wall wa
         V = ends[a]
         na = _side_grad(kind[wa], p[wa], V[0], V[1])

@@ -182,8 +182,8 @@ def test_bad_scene_value_is_one_line(tmp_path):
 
 def test_too_many_walls_at_one_point_is_one_line(tmp_path):
     """Ten lines of the casing ending at one point (the engine's joint rule links at most nine
-    walls there): `seedsim run` refuses the scene with one line naming it, the point and the
-    limit, not a traceback."""
+    walls there): `seedsim run` refuses the scene with one line naming it, the part, the layer,
+    the point and the limit, not a traceback."""
     import ezdxf
 
     doc = ezdxf.readfile(SAMPLES / "outer_cell_wheel_a.dxf")
@@ -202,6 +202,7 @@ def test_too_many_walls_at_one_point_is_one_line(tmp_path):
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1, r.stderr
     assert scene.name in lines[0] and "(0.15, 0.15) m" in lines[0] and "at most 9 walls" in lines[0]
+    assert "layer(s) HOUSING" in lines[0] and "parts.casing" in lines[0] and "10 walls" in lines[0]
 
 
 def _final_state(run_dir: Path):
