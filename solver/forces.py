@@ -166,6 +166,24 @@ def equivalent_radius(A, B, n1, n2):
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
+def _req_memo(shape, k, memo):
+    """``equivalent_radius`` of seed k's shape (shape (n, 4): A, B [m], n1, n2), remembered in
+    memo (5,) [A, B, n1, n2, r] for the next call: a scene has a few seed shapes, and three
+    ``math.gamma`` per contact cost more than the comparison."""
+    A = shape[k, 0]
+    B = shape[k, 1]
+    n1 = shape[k, 2]
+    n2 = shape[k, 3]
+    if memo[0] != A or memo[1] != B or memo[2] != n1 or memo[3] != n2:
+        memo[0] = A
+        memo[1] = B
+        memo[2] = n1
+        memo[3] = n2
+        memo[4] = equivalent_radius(A, B, n1, n2)
+    return memo[4]
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
 def area_stiffness(kn, ri, rj, bi, bj):
     """Area-law stiffness k_A = 3 k_n / (16 R* delta_ref) [N/m^3] (module docstring).
 
@@ -646,6 +664,8 @@ def _pair_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
     bad_j = -1
     bad_d = 0.0
     aw = np.zeros(WARM_SIZE)  # cold scratch warm start of _overlap_area (NORMAL_AREA)
+    rmemo_i = np.zeros(5)  # the last shapes' equal-area radii (NORMAL_AREA; _req_memo)
+    rmemo_j = np.zeros(5)
     for i in range(lo, hi):
         e0 = start[i]
         e1 = start[i + 1]
@@ -745,9 +765,7 @@ def _pair_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
                         continue
                 mi = mass[i]
                 mj = mass[j]
-                ka = area_stiffness(kn[ma, mb],
-                                    equivalent_radius(shape[i, 0], shape[i, 1], shape[i, 2], shape[i, 3]),
-                                    equivalent_radius(shape[j, 0], shape[j, 1], shape[j, 2], shape[j, 3]),
+                ka = area_stiffness(kn[ma, mb], _req_memo(shape, i, rmemo_i), _req_memo(shape, j, rmemo_j),
                                     minsemi[i], minsemi[j])
                 fn, cn = area_normal(ar, cl, vn, ka, zeta[ma, mb], mi * mj / (mi + mj))
             elif law == 0 and disc_pair:
@@ -908,6 +926,7 @@ def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
     # contact or dropped by rule (a), -1 dropped by rules (b) / (c))
     gs = np.empty((max(maxe, 1), 15))
     KJ = wall_joint.shape[2]
+    rmemo = np.zeros(5)  # the last shape's equal-area radius (NORMAL_AREA; _req_memo)
     for i in range(lo, hi):
         e0 = wstart[i]
         e1 = wstart[i + 1]
@@ -1248,7 +1267,7 @@ def _wall_rows(lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, 
             ma = mat[i]
             mb = wall_mat[w]
             if use_area:
-                req = equivalent_radius(shape[i, 0], shape[i, 1], shape[i, 2], shape[i, 3])
+                req = _req_memo(shape, i, rmemo)
                 if arc_R > 0.0:
                     ka = area_stiffness_arc(kn[ma, mb], req, minsemi[i], arc_R, arc_concave)
                 else:

@@ -532,3 +532,19 @@ def test_ellipse_cap_area_and_its_gradient(k):
     assert np.allclose(g[:2], L * n, rtol=0, atol=2e-6 * L)
     torque = (m[0] - pose[0]) * L * n[1] - (m[1] - pose[1]) * L * n[0]
     assert g[2] == pytest.approx(torque, rel=1e-4, abs=1e-6 * L * max(shape[:2]))
+
+
+def test_equal_area_radius_memo_follows_the_shape():
+    """The per-contact equal-area radius is remembered for the last shape only: alternating and
+    repeated shapes each get the radius of the disc of their own area (A·B·4Γ(1+1/n1)Γ(1+1/n2)/
+    Γ(1+1/n1+1/n2), checked against a dense polygon's area)."""
+    from solver.forces import _req_memo
+
+    shapes = np.array([[0.004, 0.002, 2.0, 2.0], [0.003, 0.003, 7.5, 3.0], [0.004, 0.002, 2.0, 2.0],
+                       [0.004, 0.002, 2.0, 2.0], [0.005, 0.001, 2.5, 2.5]])
+    memo = np.zeros(5)
+    for k, (A, B, n1, n2) in enumerate(shapes):
+        t = np.linspace(0, 2 * np.pi, 40000, endpoint=False)
+        c, s = np.cos(t), np.sin(t)
+        poly = Polygon(np.c_[A * np.sign(c) * np.abs(c) ** (2 / n1), B * np.sign(s) * np.abs(s) ** (2 / n2)])
+        assert _req_memo(shapes, k, memo) == pytest.approx(math.sqrt(poly.area / math.pi), rel=1e-6)
