@@ -59,6 +59,23 @@ def test_two_threads_give_the_same_result_as_one():
     assert np.array_equal(res[1].pos, res[2].pos) and np.array_equal(res[1].omega, res[2].omega)
 
 
+def test_discs_in_a_turning_drum_one_thread_as_two():
+    """Discs against each other and a turning drum (moving-part frames, the disc pair loop, the
+    kick's end-of-step screen): one thread and two give the same numbers, bit for bit."""
+    pos = np.array([[0.007 * (k % 4 - 1.5), -0.012 + 0.007 * (k // 4)] for k in range(8)])
+    res = {}
+    for th in (1, 2):
+        m = make_model(pos, walls=[(WALL_ARC, 0.0, 0.0, 0.02, 0.0, 2 * math.pi)],
+                       parts=[dict(motion=1, center=(0, 0), t=[0.0], omega=[3.0])], mu=0.8,
+                       duration=0.05, output_interval=0.05, threads=th)
+        frames = []
+        assert simulate(m, on_frame=frames.append, checkpoint_every_frame=False).status == "finished"
+        res[th] = frames[-1]
+    for k in ("pos", "vel", "omega", "theta"):
+        assert np.array_equal(getattr(res[1], k), getattr(res[2], k)), k
+    assert np.abs(res[1].omega).max() > 1.0  # the drum has set them turning
+
+
 def test_conservation_births_sensor_removal_and_domain_exit():
     """Seeds born over time into a funnel-less drop: a removing sensor catches some, others leave
     the domain sideways; born = alive + removed_sensor + left_domain at every frame."""
