@@ -46,9 +46,11 @@ Methods (``METHODS``, ids in ``METHOD_IDS``):
   step below ``_ray_small`` (remaining error ~step³, ~step² after a Newton step); the world points
   A, B are the last evaluated points moved along their second-order Taylor polynomial by that final
   step (no further chart evaluation). C and D: Halley's method along the bisector (``_ray_root``,
-  safeguarded by a bracket; F' and F'' along the ray from the same ``pow`` as F), C from the sagitta
-  of i's arc, D from F_j linearised at i's arc point of mid parameter (F_j and its gradient there
-  come with that point's evaluation; from the chord midpoint when that says nothing). Chart points
+  safeguarded by a bracket; F' and F'' along the ray from the same ``pow`` as F), started from the
+  middles of the two arcs estimated from what the crossing solves left (``_bisector_starts``: i's
+  by the cubic Hermite midpoint of its chart between A and B, j's by the quadratic Bezier of its
+  tangent lines there; no chart or F_j evaluation), D from the chord midpoint when j's tangents
+  are near parallel. Chart points
   of n1 == n2 = 2, 3, 4 get their derivatives with one division (``_chart_g2``) and F_j of n = 3, 4
   its derivatives by multiplication (``_powabs_d2_int``). Warm start (``_warm_chord``,
   tried first by the dispatcher when the pair was in contact at the last call): the last A and B,
@@ -131,6 +133,7 @@ import numpy as np
 from numba import njit
 
 from solver._jit import CACHE, FASTMATH
+from solver.fastpow import _fast_exp
 from solver.shapes import (
     _aabb_half,
     _aabb_half_cs,
@@ -360,12 +363,13 @@ def _tau_in_half(lx, ly, ax, ay, y_half, k1, k2):
 
 @njit(cache=CACHE, fastmath=FASTMATH)
 def _kk(n1, n2):
-    """Chart constants 2^(-1/n1), 2^(-1/n2) (``_pow_pos``: a square root for n = 2, 4, a cube root
-    for n = 3, no ``pow``; one evaluation when n1 == n2)."""
-    k1 = math.sqrt(0.5) if n1 == 2.0 else _pow_pos(0.5, 1.0 / n1)
+    """Chart constants 2^(-1/n1), 2^(-1/n2): a square root for n = 2, else e^(-ln2 / n) by the
+    table ``exp`` (within an ulp or two; the chart's halves meet at |x/A|^n1 = 1/2 to that
+    rounding, as with ``pow``); one evaluation when n1 == n2."""
+    k1 = math.sqrt(0.5) if n1 == 2.0 else _fast_exp(-_LN2 / n1)
     if n2 == n1:
         return k1, k1
-    k2 = math.sqrt(0.5) if n2 == 2.0 else _pow_pos(0.5, 1.0 / n2)
+    k2 = math.sqrt(0.5) if n2 == 2.0 else _fast_exp(-_LN2 / n2)
     return k1, k2
 
 
@@ -571,21 +575,22 @@ def _disc_disc(xi, yi, ri, xj, yj, rj, chord_point):
 def _chord_finish(ax, ay, bx, by, gx, gy, orient_by_point, xi, yi, ci, si, Ai, Bi, n1i, n2i,
                   xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter):
     """``_chord_finish_s`` without s_C: (code, overlap, nx, ny, px, py)."""
-    r = _chord_finish_s(ax, ay, bx, by, gx, gy, 0.0, 0.0, 0.0, orient_by_point, xi, yi, ci, si, Ai, Bi, n1i,
-                        n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
+    r = _chord_finish_s(ax, ay, bx, by, gx, gy, 0.0, 0.0, False, orient_by_point, xi, yi, ci, si, Ai, Bi,
+                        n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
     return r[0], r[1], r[2], r[3], r[4], r[5]
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
-def _chord_finish_s(ax, ay, bx, by, gx, gy, Fg, Gx, Gy, orient_by_point, xi, yi, ci, si, Ai, Bi, n1i, n2i,
-                    xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter):
+def _chord_finish_s(ax, ay, bx, by, gx, gy, hx, hy, have_h, orient_by_point, xi, yi, ci, si, Ai, Bi, n1i,
+                    n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter):
     """C, D and the overlap from the crossings A, B.
 
     Normal: right normal of A -> B if ``orient_by_point`` (the arc A -> B of i, CCW, is inside j, so it
     bulges to the right), else oriented by the centres (the paper's rule). With ``orient_by_point``,
-    (gx, gy) [m] is a point of i's arc used for the initial guess of C, and Fg, (Gx, Gy) [1/m] are F_j
-    and its world gradient there: D's solve starts from F_j linearised at g,
-    F_j(m - s n) ~ Fg + G·(m - g) - s G·n = 0 (D from m itself when that s is not positive).
+    (gx, gy) [m] is an estimate of the middle of i's arc A -> B, whose sagitta starts C's solve, and,
+    if have_h, (hx, hy) [m] one of the middle of j's arc, which starts D's (else D's solve starts
+    from the chord midpoint m itself, where the bracket starts known). The starts are only guesses:
+    both solves run to the tolerance from any start.
     Returns (code, overlap, nx, ny, px, py, s_C), s_C [m] the distance from the chord midpoint to C
     along n.
     """
@@ -604,26 +609,48 @@ def _chord_finish_s(ax, ay, bx, by, gx, gy, Fg, Gx, Gy, orient_by_point, xi, yi,
             nx = -nx
             ny = -ny
     s0 = 0.1 * L
-    if orient_by_point:
-        s0 = (gx - mx) * nx + (gy - my) * ny  # sagitta of i's arc at its mid parameter
-        if s0 <= 0.0:
-            s0 = 0.1 * L
-    sc, okc = _ray_root(mx, my, nx, ny, xi, yi, ci, si, Ai, Bi, n1i, n2i, s0, tol, max_iter)
-    # D: i's sagitta says nothing of j's side, but F_j and its gradient at g (inside j, near C) do;
-    # else from m itself, where the bracket starts known
     sd0 = 0.0
     if orient_by_point:
-        gn = Gx * nx + Gy * ny
-        if gn < 0.0:
-            sd0 = (Fg + Gx * (mx - gx) + Gy * (my - gy)) / gn
+        s0 = (gx - mx) * nx + (gy - my) * ny  # sagitta of i's arc at its middle
+        if s0 <= 0.0:
+            s0 = 0.1 * L
+        if have_h:
+            sd0 = (mx - hx) * nx + (my - hy) * ny
             if not (sd0 > 0.0):
                 sd0 = 0.0
+    sc, okc = _ray_root(mx, my, nx, ny, xi, yi, ci, si, Ai, Bi, n1i, n2i, s0, tol, max_iter)
     sd, okd = _ray_root(mx, my, -nx, -ny, xj, yj, cj, sj, Aj, Bj, n1j, n2j, sd0, tol, max_iter)
     if not (okc and okd):
         return -1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     if sc + sd <= 0.0:
         return 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0  # chord midpoint outside both: tangent within the tolerance
     return 1, sc + sd, nx, ny, mx, my, sc
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _bisector_starts(ax, ay, bx, by, dtau, tax, tay, tbx, tby, gax, gay, gbx, gby):
+    """Estimates of the middles of the two arcs between the crossings, from what the crossing
+    solves left: i's by the cubic Hermite midpoint (A + B)/2 + dtau/8 (T_A - T_B) of its chart
+    (T = d/dtau [m per chart unit], dtau = tau_B - tau_A); j's by the quadratic Bezier midpoint
+    (A + 2P + B)/4, P where j's tangent lines at A and B (normal to its gradients G [1/m]) meet.
+    Returns (gx, gy, hx, hy, have_h) [m]; have_h False when the tangent lines are near parallel
+    (j's arc is then nearly straight, and D's solve starts from the chord midpoint)."""
+    gx = 0.5 * (ax + bx) + 0.125 * dtau * (tax - tbx)
+    gy = 0.5 * (ay + by) + 0.125 * dtau * (tay - tby)
+    # j's tangents (-G_y, G_x); A + s tA = B + u tB
+    uax = -gay
+    uay = gax
+    ubx = -gby
+    uby = gbx
+    den = uax * uby - uay * ubx
+    na = math.sqrt(uax * uax + uay * uay)
+    nb = math.sqrt(ubx * ubx + uby * uby)
+    if not (abs(den) > 1e-6 * na * nb):
+        return gx, gy, 0.0, 0.0, False
+    sa = ((bx - ax) * uby - (by - ay) * ubx) / den
+    px = ax + sa * uax
+    py = ay + sa * uay
+    return gx, gy, 0.25 * (ax + bx) + 0.5 * px, 0.25 * (ay + by) + 0.5 * py, True
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
@@ -935,9 +962,12 @@ def _exit_root(t0, f0, df0, d2f0, direction, first, xi, yi, ci, si, Ai, Bi, n1i,
     the root is kept in the bracket [last inside, first outside] and a step leaving it is replaced by
     bisection. Stops at |f| <= tol plus one free polish, or at a step below ``_ray_small`` in chart
     units (then the remaining error is ~step³, or ~step² after a Newton step). Returns
-    (tau, ok, px, py): the world point of the root is the last evaluated point moved along its
-    second-order Taylor polynomial by the final (unevaluated) step instead of a further chart
-    evaluation.
+    (tau, ok, px, py, tx, ty, gx, gy, have_t): the world point of the root is the last evaluated
+    point moved along its second-order Taylor polynomial by the final (unevaluated) step instead of
+    a further chart evaluation; (tx, ty) [m per chart unit] the world tangent d/dtau there (the
+    same Taylor step) and (gx, gy) [1/m] j's world gradient at the last evaluated point, for the
+    starts of C and D (``_bisector_starts``); have_t False when no point was evaluated here (then
+    they are 0).
     """
     x = t0
     f = f0
@@ -955,6 +985,8 @@ def _exit_root(t0, f0, df0, d2f0, direction, first, xi, yi, ci, si, Ai, Bi, n1i,
     wdy = 0.0
     wddx = 0.0
     wddy = 0.0
+    Gjx = 0.0
+    Gjy = 0.0
     for it in range(max_iter + 40):
         if it == 0 and first > 0.0:
             xn = x + direction * first  # the caller's quadratic-model prediction
@@ -964,9 +996,10 @@ def _exit_root(t0, f0, df0, d2f0, direction, first, xi, yi, ci, si, Ai, Bi, n1i,
             if abs(st) <= (small_h if cubic else small_n) and (not have_hi or min(lo, hi) <= xn <= max(lo, hi)):
                 # converged: the remaining error is ~step³ (Halley) or ~step² (Newton), << tol
                 if have_pt:
-                    return xn, True, wx + (wdx + 0.5 * wddx * (-st)) * (-st), wy + (wdy + 0.5 * wddy * (-st)) * (-st)
+                    return (xn, True, wx + (wdx + 0.5 * wddx * (-st)) * (-st), wy + (wdy + 0.5 * wddy * (-st)) * (-st),
+                            wdx - wddx * st, wdy - wddy * st, Gjx, Gjy, True)
                 px, py = _chart_world(xn, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i)
-                return xn, True, px, py
+                return xn, True, px, py, 0.0, 0.0, 0.0, 0.0, False
         else:
             xn = x + direction * step
             step = min(2.0 * step, 1.0)
@@ -979,8 +1012,8 @@ def _exit_root(t0, f0, df0, d2f0, direction, first, xi, yi, ci, si, Ai, Bi, n1i,
             elif direction * (xn - x) <= 0.0:
                 xn = x + direction * step
             if direction * (xn - t0) >= 4.0:
-                return x, False, 0.0, 0.0
-        fn, dfn, d2n, wx, wy, wdx, wdy, wddx, wddy, _ = _cross_eval2(
+                return x, False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False
+        fn, dfn, d2n, wx, wy, wdx, wdy, wddx, wddy, _, Gjx, Gjy = _cross_eval2g(
             xn, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
         have_pt = True
         if abs(fn) <= tol:
@@ -989,8 +1022,9 @@ def _exit_root(t0, f0, df0, d2f0, direction, first, xi, yi, ci, si, Ai, Bi, n1i,
                 xp = xn - st
                 if abs(xp - xn) <= abs(hi - lo) or not have_hi:
                     d = xp - xn
-                    return xp, True, wx + (wdx + 0.5 * wddx * d) * d, wy + (wdy + 0.5 * wddy * d) * d
-            return xn, True, wx, wy
+                    return (xp, True, wx + (wdx + 0.5 * wddx * d) * d, wy + (wdy + 0.5 * wddy * d) * d,
+                            wdx + wddx * d, wdy + wddy * d, Gjx, Gjy, True)
+            return xn, True, wx, wy, wdx, wdy, Gjx, Gjy, True
         if fn < 0.0:
             lo = xn
         else:
@@ -998,23 +1032,34 @@ def _exit_root(t0, f0, df0, d2f0, direction, first, xi, yi, ci, si, Ai, Bi, n1i,
             have_hi = True
         if have_hi and abs(hi - lo) <= 1e-15 * (1.0 + abs(lo)):
             xm = 0.5 * (lo + hi)
-            return xm, True, wx + wdx * (xm - xn), wy + wdy * (xm - xn)
+            return xm, True, wx + wdx * (xm - xn), wy + wdy * (xm - xn), wdx, wdy, Gjx, Gjy, True
         x = xn
         f = fn
         df = dfn
         d2 = d2n
-    return x, False, 0.0, 0.0
+    return x, False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
 def _crossings_from_seed(t0, f0, df0, d2f0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
                          xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter):
-    """Both crossings around a seed inside j. Returns (tau_A, tau_B, ok) with tau_A < t0 < tau_B.
+    """Both crossings around a seed inside j. Returns (tau_A, tau_B, ok, ax, ay, bx, by) with
+    tau_A < t0 < tau_B and the world points A, B [m].
 
     The first step on each side comes from the quadratic model f0 + f'·d + f''·d²/2 = 0, with the
     analytic f'' of the seed (d2f0; NaN: evaluated here). Near the deepest point f' ~ 0, and Newton
     alone would overshoot the tiny arc of a shallow contact by orders of magnitude.
     """
+    r = _crossings_from_seed_t(t0, f0, df0, d2f0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+                               xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
+    return r[0], r[1], r[2], r[3], r[4], r[5], r[6]
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _crossings_from_seed_t(t0, f0, df0, d2f0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+                           xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter):
+    """``_crossings_from_seed`` plus, at A and at B, i's world tangent d/dtau and j's world gradient
+    (``_exit_root``): (ta, tb, ok, ax, ay, bx, by, tax, tay, gax, gay, tbx, tby, gbx, gby, have_t)."""
     c2 = d2f0
     if not math.isfinite(c2):
         c2 = _cross_eval2(t0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j,
@@ -1025,15 +1070,17 @@ def _crossings_from_seed(t0, f0, df0, d2f0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1
         disc = math.sqrt(df0 * df0 - 2.0 * c2 * f0)
         first_b = (-df0 + disc) / c2
         first_a = (df0 + disc) / c2
-    ta, ok1, ax, ay = _exit_root(t0, f0, df0, c2, -1.0, first_a, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
-                         xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
+    ta, ok1, ax, ay, tax, tay, gax, gay, ha = _exit_root(t0, f0, df0, c2, -1.0, first_a, xi, yi, ci, si, Ai, Bi,
+                                                         n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j,
+                                                         tol, max_iter)
     if not ok1:
-        return 0.0, 0.0, False, 0.0, 0.0, 0.0, 0.0
-    tb, ok2, bx, by = _exit_root(t0, f0, df0, c2, 1.0, first_b, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
-                         xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
+        return 0.0, 0.0, False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False
+    tb, ok2, bx, by, tbx, tby, gbx, gby, hb = _exit_root(t0, f0, df0, c2, 1.0, first_b, xi, yi, ci, si, Ai, Bi,
+                                                         n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j,
+                                                         tol, max_iter)
     if not ok2 or not (ta < t0 < tb) or tb - ta >= 4.0:
-        return 0.0, 0.0, False, 0.0, 0.0, 0.0, 0.0
-    return ta, tb, True, ax, ay, bx, by
+        return 0.0, 0.0, False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False
+    return ta, tb, True, ax, ay, bx, by, tax, tay, gax, gay, tbx, tby, gbx, gby, ha and hb
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
@@ -1191,13 +1238,18 @@ def _intersection_core(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj,
                                                              k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
     if status != 1:
         return status, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, ux, uy
-    ta, tb, ok, ax, ay, bx, by = _crossings_from_seed(t0, f0, df0, d2f0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
-                                                      xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
+    (ta, tb, ok, ax, ay, bx, by, tax, tay, gax, gay, tbx, tby, gbx, gby,
+     have_t) = _crossings_from_seed_t(t0, f0, df0, d2f0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+                                      xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
     if not ok:
         return -1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    gx, gy = _chart_world(0.5 * (ta + tb), xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i)
-    Fg, Ggx, Ggy = _world_grad(gx, gy, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
-    res = _chord_finish_s(ax, ay, bx, by, gx, gy, Fg, Ggx, Ggy, True,
+    if have_t:  # the arcs' middles from the crossings' tangents: no chart or F_j evaluation
+        gx, gy, hx, hy, have_h = _bisector_starts(ax, ay, bx, by, tb - ta, tax, tay, tbx, tby, gax, gay,
+                                                  gbx, gby)
+    else:
+        gx, gy = _chart_world(0.5 * (ta + tb), xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i)
+        hx, hy, have_h = 0.0, 0.0, False
+    res = _chord_finish_s(ax, ay, bx, by, gx, gy, hx, hy, have_h, True,
                           xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
     return res[0], res[1], res[2], res[3], res[4], res[5], ta, tb, ax, ay, bx, by, res[6], 0.0, 0.0
 

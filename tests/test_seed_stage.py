@@ -333,3 +333,42 @@ def test_cold_intersection_just_apart_real_exponent_pairs_are_apart():
         gap = min(si[1], sj[1]) * 10 ** rng.uniform(-4, -1)
         pi, pj = naive.place_pair(rng, si, sj, gap)
         assert _cold(pi, si, pj, sj, mid)[0] == 0, (si, sj, gap)
+
+
+@pytest.mark.parametrize("phi", [1e-3, 0.05, 0.3])
+def test_bisector_starts_locate_both_arc_middles(phi):
+    """``_bisector_starts`` on two crossing circles (i's chart: the angle about its centre): the
+    Hermite midpoint of i's arc and the Bezier midpoint of j's are the arcs' middles to within
+    their worked errors, R phi^4 / 24 (phi^2 / 12 of i's sagitta, phi its half-angle) and
+    (1 + cos phi_j) / (2 cos phi_j) - 1 ~ phi_j^2 / 4 of j's, and a straight j (parallel tangents)
+    asks for D's solve from the chord midpoint."""
+    rng = np.random.default_rng(RNG_SEED)
+    for _ in range(5):
+        ri, rj = rng.uniform(0.5, 2.0, 2)
+        rot = rng.uniform(0, 2 * np.pi)
+        # crossings at angles rot -/+ phi on i (centre 0); j's centre on the bisector beyond them
+        a = ri * np.array([math.cos(rot - phi), math.sin(rot - phi)])
+        b = ri * np.array([math.cos(rot + phi), math.sin(rot + phi)])
+        m = 0.5 * (a + b)
+        u = np.array([math.cos(rot), math.sin(rot)])
+        half = ri * math.sin(phi)
+        if half >= 0.5 * rj:
+            continue
+        phj = math.asin(half / rj)
+        cj = m + u * math.sqrt(rj * rj - half * half)
+        ta = ri * np.array([-math.sin(rot - phi), math.cos(rot - phi)])  # d/dangle
+        tb = ri * np.array([-math.sin(rot + phi), math.cos(rot + phi)])
+        ga = 2 * (a - cj) / rj**2  # grad of |p - cj|^2 / rj^2 - 1
+        gb = 2 * (b - cj) / rj**2
+        gx, gy, hx, hy, have_h = contact._bisector_starts(*a, *b, 2 * phi, *ta, *tb, *ga, *gb)
+        mid_i = ri * u
+        mid_j = cj - rj * u
+        sag_i = ri * (1 - math.cos(phi))
+        sag_j = float(np.hypot(*(mid_j - m)))
+        assert have_h
+        assert math.hypot(gx - mid_i[0], gy - mid_i[1]) <= phi**2 / 10 * sag_i + 1e-12
+        assert math.hypot(hx - mid_j[0], hy - mid_j[1]) <= phj**2 / 3 * sag_j + 1e-12
+    # a straight j: its gradient is the same at A and B
+    _, _, _, _, have_h = contact._bisector_starts(0.0, 0.0, 1.0, 0.0, 0.5, 1.0, 0.1, 1.0, -0.1,
+                                                  0.0, 1.0, 0.0, 1.0)
+    assert not have_h
