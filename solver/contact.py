@@ -996,8 +996,9 @@ def _exit_root(t0, f0, df0, d2f0, direction, first, xi, yi, ci, si, Ai, Bi, n1i,
             if abs(st) <= (small_h if cubic else small_n) and (not have_hi or min(lo, hi) <= xn <= max(lo, hi)):
                 # converged: the remaining error is ~step³ (Halley) or ~step² (Newton), << tol
                 if have_pt:
-                    return (xn, True, wx + (wdx + 0.5 * wddx * (-st)) * (-st), wy + (wdy + 0.5 * wddy * (-st)) * (-st),
-                            wdx - wddx * st, wdy - wddy * st, Gjx, Gjy, True)
+                    return (xn, True, wx + (wdx + 0.5 * wddx * (-st)) * (-st),
+                            wy + (wdy + 0.5 * wddy * (-st)) * (-st), wdx - wddx * st, wdy - wddy * st,
+                            Gjx, Gjy, True)
                 px, py = _chart_world(xn, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i)
                 return xn, True, px, py, 0.0, 0.0, 0.0, 0.0, False
         else:
@@ -1070,14 +1071,14 @@ def _crossings_from_seed_t(t0, f0, df0, d2f0, xi, yi, ci, si, Ai, Bi, n1i, n2i, 
         disc = math.sqrt(df0 * df0 - 2.0 * c2 * f0)
         first_b = (-df0 + disc) / c2
         first_a = (df0 + disc) / c2
-    ta, ok1, ax, ay, tax, tay, gax, gay, ha = _exit_root(t0, f0, df0, c2, -1.0, first_a, xi, yi, ci, si, Ai, Bi,
-                                                         n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j,
-                                                         tol, max_iter)
+    ta, ok1, ax, ay, tax, tay, gax, gay, ha = _exit_root(
+        t0, f0, df0, c2, -1.0, first_a, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj,
+        n1j, n2j, tol, max_iter)
     if not ok1:
         return 0.0, 0.0, False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False
-    tb, ok2, bx, by, tbx, tby, gbx, gby, hb = _exit_root(t0, f0, df0, c2, 1.0, first_b, xi, yi, ci, si, Ai, Bi,
-                                                         n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j,
-                                                         tol, max_iter)
+    tb, ok2, bx, by, tbx, tby, gbx, gby, hb = _exit_root(
+        t0, f0, df0, c2, 1.0, first_b, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj,
+        n1j, n2j, tol, max_iter)
     if not ok2 or not (ta < t0 < tb) or tb - ta >= 4.0:
         return 0.0, 0.0, False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False
     return ta, tb, True, ax, ay, bx, by, tax, tay, gax, gay, tbx, tby, gbx, gby, ha and hb
