@@ -343,7 +343,8 @@ def test_bisector_starts_locate_both_arc_middles(phi):
     (1 + cos phi_j) / (2 cos phi_j) - 1 ~ phi_j^2 / 4 of j's, and a straight j (parallel tangents)
     asks for D's solve from the chord midpoint."""
     rng = np.random.default_rng(RNG_SEED)
-    for _ in range(5):
+    checked = 0
+    for _ in range(12):
         ri, rj = rng.uniform(0.5, 2.0, 2)
         rot = rng.uniform(0, 2 * np.pi)
         # crossings at angles rot -/+ phi on i (centre 0); j's centre on the bisector beyond them
@@ -368,6 +369,8 @@ def test_bisector_starts_locate_both_arc_middles(phi):
         assert have_h
         assert math.hypot(gx - mid_i[0], gy - mid_i[1]) <= phi**2 / 10 * sag_i + 1e-12
         assert math.hypot(hx - mid_j[0], hy - mid_j[1]) <= phj**2 / 3 * sag_j + 1e-12
+        checked += 1
+    assert checked >= 4
     # a straight j: its gradient is the same at A and B
     _, _, _, _, have_h = contact._bisector_starts(0.0, 0.0, 1.0, 0.0, 0.5, 1.0, 0.1, 1.0, -0.1,
                                                   0.0, 1.0, 0.0, 1.0)
