@@ -612,7 +612,7 @@ def _chord_finish_s(ax, ay, bx, by, gx, gy, hx, hy, have_h, orient_by_point, xi,
     sd0 = 0.0
     if orient_by_point:
         s0 = (gx - mx) * nx + (gy - my) * ny  # sagitta of i's arc at its middle
-        if s0 <= 0.0:
+        if not (s0 > 0.0):  # also a NaN estimate
             s0 = 0.1 * L
         if have_h:
             sd0 = (mx - hx) * nx + (my - hy) * ny
