@@ -107,7 +107,7 @@ Kernel contract (ARCHITECTURE.md §3)::
 code 0 apart, 1 contact, 2 contact after a fallback, -1 every method failed. ``method_id`` is
 ``METHOD_IDS[name]``, optionally ``| NO_FALLBACK``. ``tol`` is dimensionless: implicit-function residuals
 ``|F| <= tol`` (F ≈ n·distance/size near a boundary) and MTD angle brackets ``<= tol`` [rad].
-``warm`` (WARM_SIZE,) = (10,) float64, in/out: ``warm[2]`` is a bit mask, 0 = cold; ``W_TAU`` (1):
+``warm`` (WARM_SIZE,) = (22,) float64, in/out: ``warm[2]`` is a bit mask, 0 = cold; ``W_TAU`` (1):
 ``warm[0:2]`` hold tau_A, tau_B (i's chart) of the last cold solve when it walked i (not set after a
 swapped solve; no kernel reads them at present); ``W_MTD`` (2): ``warm[3]`` holds the MTD
 angle [rad]; ``W_CHORD`` (4): ``warm[4:8]`` = A, B in i's local frame [m] (i's boundary, CCW,
@@ -116,8 +116,12 @@ meaning whichever boundary the cold solve walked; ``W_AXIS`` (8): ``warm[4:6]`` 
 axis that separated the pair at the last call; ``W_GAP`` (16, with ``W_AXIS``): ``warm[3]`` = the gap
 [m] along that axis at the last exact test, ``warm[6:8]`` = c_j - c_i then [m], ``warm[8:10]`` and
 ``warm[0:2]`` = (cos, sin) of i's and j's angles then: while the motion since cannot have closed
-the gap, the pair is apart without a support evaluation (``_pp_warm``). Every loop is bounded; no
-allocation.
+the gap, the pair is apart without a support evaluation (``_pp_warm``); ``W_HIST1`` (32) and
+``W_HIST2`` (64, with ``W_CHORD``): ``warm[10:16]`` and ``warm[16:22]`` = ``warm[4:10]`` of the
+one and two warm solves before the last, consecutive calls (each engine step): the next warm start
+extrapolates A, B, s_C and s_D from them (quadratically, else linearly), so that in a settled pile
+one Newton step lands within its acceptance bound instead of two (``_warm_chord``). A cold solve
+clears them. Every loop is bounded; no allocation.
 
 Other kernels: ``_overlap_area(<same 14 pose/shape args>, tol, max_iter, warm) -> (code, area [m²], L [m])``: the lens area from A, B and the two
 boundary arcs (16-point Gauss–Legendre per chart piece) and the chord length L, for an area-based
@@ -165,7 +169,7 @@ METHODS: tuple[str, ...] = tuple(METHOD_IDS)
 #: bit OR-ed into a method id to forbid the fallback to the other robust method
 NO_FALLBACK = 8
 #: columns of a warm-start row (``warm (WARM_SIZE,)``, layout in the module docstring)
-WARM_SIZE = 10
+WARM_SIZE = 22
 #: flag bits of warm[2]
 W_TAU = 1     # warm[0:2] = tau_A, tau_B of the last cold solve
 W_MTD = 2     # warm[3] = MTD angle [rad]
@@ -173,6 +177,8 @@ W_CHORD = 4   # warm[4:8] = A, B in i's local frame [m]; warm[8:10] = s_C, s_D a
 W_AXIS = 8    # warm[4:6] = a separating world axis (unit) that held at the last call (pair apart)
 W_GAP = 16    # with W_AXIS: warm[3] = the gap along it [m] at the last exact test, warm[6:8] = c_j - c_i
               # then [m], warm[8:10] = (cos, sin) of i's angle then, warm[0:2] the same of j's
+W_HIST1 = 32  # with W_CHORD: warm[10:16] = warm[4:10] of the warm solve before the last
+W_HIST2 = 64  # with W_HIST1: warm[16:22] = warm[4:10] of the one before that
 #: code of ``_pp_warm`` when the warm start did not decide the pair (never returned by ``_pp_contact``)
 NOT_HANDLED = 99
 #: default iteration bound of every 1-D / 2-D solve
@@ -1162,14 +1168,16 @@ def _warm_chord(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n
     iBi = 1.0 / Bi
     iAj = 1.0 / Aj
     iBj = 1.0 / Bj
-    ax = xi + ci * warm[4] - si * warm[5]
-    ay = yi + si * warm[4] + ci * warm[5]
+    flags = int(warm[2])
+    lax, lay, lbx, lby, sc0, sd0 = _warm_predict(warm, flags)
+    ax = xi + ci * lax - si * lay
+    ay = yi + si * lax + ci * lay
     ok, ax, ay, det = _newton_cross(ax, ay, xi, yi, ci, si, iAi, iBi, n1i, n2i, xj, yj, cj, sj, iAj, iBj, n1j,
                                     n2j, tol, scale)
     if not ok or det >= 0.0:
         return -1, 0.0, 0.0, 0.0, 0.0, 0.0
-    bx = xi + ci * warm[6] - si * warm[7]
-    by = yi + si * warm[6] + ci * warm[7]
+    bx = xi + ci * lbx - si * lby
+    by = yi + si * lbx + ci * lby
     ok, bx, by, det = _newton_cross(bx, by, xi, yi, ci, si, iAi, iBi, n1i, n2i, xj, yj, cj, sj, iAj, iBj, n1j,
                                     n2j, tol, scale)
     if not ok or det <= 0.0:
@@ -1183,19 +1191,47 @@ def _warm_chord(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n
     ny = -cx / L
     mx = 0.5 * (ax + bx)
     my = 0.5 * (ay + by)
-    sc, okc = _ray_newton(mx, my, nx, ny, xi, yi, ci, si, iAi, iBi, n1i, n2i, warm[8], tol, scale)
+    sc, okc = _ray_newton(mx, my, nx, ny, xi, yi, ci, si, iAi, iBi, n1i, n2i, sc0, tol, scale)
     if not okc:
         return -1, 0.0, 0.0, 0.0, 0.0, 0.0
-    sd, okd = _ray_newton(mx, my, -nx, -ny, xj, yj, cj, sj, iAj, iBj, n1j, n2j, warm[9], tol, scale)
+    sd, okd = _ray_newton(mx, my, -nx, -ny, xj, yj, cj, sj, iAj, iBj, n1j, n2j, sd0, tol, scale)
     if not okd or sc + sd <= 0.0:
         return -1, 0.0, 0.0, 0.0, 0.0, 0.0
-    _store_chord(warm, ax, ay, bx, by, sc, sd, xi, yi, ci, si)
+    _store_chord(warm, ax, ay, bx, by, sc, sd, xi, yi, ci, si, True)
     return 1, sc + sd, nx, ny, mx, my
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
-def _store_chord(warm, ax, ay, bx, by, sc, sd, xi, yi, ci, si):
-    """Keep the crossings (in i's local frame) and the bisector distances for the next warm start."""
+def _warm_predict(warm, flags):
+    """The warm start's A, B (i's local frame) [m] and s_C, s_D [m] for this call: the last solve's
+    (``warm[4:10]``), extrapolated through the two before it when they are kept (``W_HIST2``:
+    quadratically, 3 x0 - 3 x1 + x2; ``W_HIST1``: linearly, 2 x0 - x1). Only a start: the Newton
+    solves decide. Returns (lax, lay, lbx, lby, s_C, s_D)."""
+    if (flags & W_HIST2) != 0:
+        return (3.0 * (warm[4] - warm[10]) + warm[16], 3.0 * (warm[5] - warm[11]) + warm[17],
+                3.0 * (warm[6] - warm[12]) + warm[18], 3.0 * (warm[7] - warm[13]) + warm[19],
+                3.0 * (warm[8] - warm[14]) + warm[20], 3.0 * (warm[9] - warm[15]) + warm[21])
+    if (flags & W_HIST1) != 0:
+        return (2.0 * warm[4] - warm[10], 2.0 * warm[5] - warm[11], 2.0 * warm[6] - warm[12],
+                2.0 * warm[7] - warm[13], 2.0 * warm[8] - warm[14], 2.0 * warm[9] - warm[15])
+    return warm[4], warm[5], warm[6], warm[7], warm[8], warm[9]
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _store_chord(warm, ax, ay, bx, by, sc, sd, xi, yi, ci, si, keep_history):
+    """Keep the crossings (in i's local frame) and the bisector distances for the next warm start.
+    keep_history (a warm solve): the chord it replaces, and the one before, move to the history
+    columns (``W_HIST1``, ``W_HIST2``); else (a cold solve) the history is dropped."""
+    flags = int(warm[2])
+    hist = 0
+    if keep_history and (flags & W_CHORD) != 0:
+        if (flags & W_HIST1) != 0:
+            for k in range(6):
+                warm[16 + k] = warm[10 + k]
+            hist = W_HIST2
+        for k in range(6):
+            warm[10 + k] = warm[4 + k]
+        hist |= W_HIST1
     lx, ly = _to_local(ax, ay, xi, yi, ci, si)
     warm[4] = lx
     warm[5] = ly
@@ -1204,7 +1240,7 @@ def _store_chord(warm, ax, ay, bx, by, sc, sd, xi, yi, ci, si):
     warm[7] = ly
     warm[8] = sc
     warm[9] = sd
-    warm[2] = float((int(warm[2]) & (W_TAU | W_MTD)) | W_CHORD)
+    warm[2] = float((flags & (W_TAU | W_MTD)) | W_CHORD | hist)
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
@@ -1282,7 +1318,7 @@ def _store_walk(warm, ta, tb, ax, ay, bx, by, s_c, overlap, xi, yi, ci, si):
     warm[0] = ta - f4
     warm[1] = tb - f4
     warm[2] = float(int(warm[2]) | W_TAU)
-    _store_chord(warm, ax, ay, bx, by, s_c, overlap - s_c, xi, yi, ci, si)
+    _store_chord(warm, ax, ay, bx, by, s_c, overlap - s_c, xi, yi, ci, si, False)
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
@@ -1323,7 +1359,7 @@ def _intersection_cold(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj,
     elif code == 1:
         if swap:
             warm[2] = float(int(warm[2]) & W_MTD)
-            _store_chord(warm, r[10], r[11], r[8], r[9], r[1] - r[12], r[12], xi, yi, ci, si)
+            _store_chord(warm, r[10], r[11], r[8], r[9], r[1] - r[12], r[12], xi, yi, ci, si, False)
         else:
             _store_walk(warm, r[6], r[7], r[8], r[9], r[10], r[11], r[12], r[1], xi, yi, ci, si)
     else:

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from solver import contact
-from solver.contact import (METHOD_IDS, METHODS, NO_FALLBACK, WARM_SIZE, _pp_contact, contact_batch,
-                            overlap_area_batch)
+from solver.contact import (METHOD_IDS, METHODS, NO_FALLBACK, W_HIST1, W_HIST2, WARM_SIZE, _pp_contact,
+                            contact_batch, overlap_area_batch)
 from tests import naive
 
 RNG_SEED = 20260313
@@ -189,15 +189,54 @@ def test_warm_start_survives_separation_and_stale_data(pairs):
     far = pj.copy()
     far[:2] += 10.0
     assert _pp_contact(*pi, *si, *far, *sj, METHOD_IDS["intersection"], 1e-10, 50, warm)[0] == 0
-    # garbage warm data must not change the answer: stale crossings, a stale MTD angle, and an
-    # axis that does not separate them
-    for flags in (3.0, 4.0, 6.0, 8.0, 15.0):
-        warm[:] = (0.3, 0.31, flags, 2.0, 0.6, -0.8, 0.01, 0.02, 0.5, 0.5)
+    # garbage warm data must not change the answer: stale crossings, a stale MTD angle, an axis
+    # that does not separate them, and a stale history of crossings to extrapolate from
+    for flags in (3.0, 4.0, 6.0, 8.0, 15.0, 4.0 + W_HIST1, 4.0 + W_HIST1 + W_HIST2):
+        warm[:] = 0.7
+        warm[:10] = (0.3, 0.31, flags, 2.0, 0.6, -0.8, 0.01, 0.02, 0.5, 0.5)
         res2 = _pp_contact(*pi, *si, *pj, *sj, METHOD_IDS["intersection"], 1e-10, 50, warm)
         assert res2[0] == 1 and res2[1] == pytest.approx(res[1], rel=1e-9)
-    warm[:] = (0.3, 0.31, 3.0, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    warm[:] = 0.0
+    warm[:4] = (0.3, 0.31, 3.0, 2.0)
     res3 = _pp_contact(*pi, *si, *pj, *sj, METHOD_IDS["mtd"], 1e-10, 50, warm)
     assert res3[0] in (1, 2)
+
+
+def test_warm_history_extrapolates_along_a_smooth_motion(pairs):
+    """Consecutive warm calls keep the last crossings as history (``W_HIST1``, then ``W_HIST2``) and
+    start from their extrapolation: along a smooth relative motion every call still gives the cold
+    solve's contact (the Newton solves decide, the history only starts them), and a cold solve
+    (after the pair came apart) drops the history."""
+    mid = METHOD_IDS["intersection"]
+    hist = W_HIST1 | W_HIST2
+    checked = 0
+    for pi, si, pj, sj, _, depth in pairs[1::5]:
+        if np.all(si[2:] == 2.0) and si[0] == si[1] and np.all(sj[2:] == 2.0) and sj[0] == sj[1]:
+            continue  # two discs: the analytic path keeps no warm data
+        checked += 1
+        warm = np.zeros(WARM_SIZE)
+        size = min(si[1], sj[1])
+        eps = 0.05 * depth  # a path small against the overlap depth, so the pair stays in contact
+        seen = set()
+        for k in range(12):
+            q = pj.copy()
+            # j circles a little about its start and turns: a smooth path
+            q[0] += eps * size * math.sin(0.3 * k)
+            q[1] += eps * size * (1.0 - math.cos(0.3 * k))
+            q[2] += 0.1 * eps * k
+            res = _pp_contact(*pi, *si, *q, *sj, mid, 1e-10, 50, warm)
+            cold = _pp_contact(*pi, *si, *q, *sj, mid, 1e-10, 50, np.zeros(WARM_SIZE))
+            assert res[0] == cold[0] == 1
+            assert res[1] == pytest.approx(cold[1], rel=1e-8, abs=1e-12 * size)
+            assert np.allclose(res[2:4], cold[2:4], atol=1e-7)
+            seen.add(int(warm[2]) & hist)
+        assert seen >= {0, W_HIST1, hist}
+        far = pj.copy()
+        far[:2] += 10.0
+        assert _pp_contact(*pi, *si, *far, *sj, mid, 1e-10, 50, warm)[0] == 0
+        assert _pp_contact(*pi, *si, *pj, *sj, mid, 1e-10, 50, warm)[0] == 1
+        assert int(warm[2]) & hist == 0  # the cold solve after the separation kept no history
+    assert checked >= 8
 
 
 def test_paper_failure_rate_measured(pairs, capsys):
