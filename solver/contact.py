@@ -1050,23 +1050,14 @@ def _exit_root(t0, f0, df0, d2f0, direction, first, xi, yi, ci, si, Ai, Bi, n1i,
 @njit(cache=CACHE, fastmath=FASTMATH)
 def _crossings_from_seed(t0, f0, df0, d2f0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
                          xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter):
-    """Both crossings around a seed inside j. Returns (tau_A, tau_B, ok, ax, ay, bx, by) with
-    tau_A < t0 < tau_B and the world points A, B [m].
+    """Both crossings around a seed inside j, tau_A < t0 < tau_B.
 
     The first step on each side comes from the quadratic model f0 + f'·d + f''·d²/2 = 0, with the
     analytic f'' of the seed (d2f0; NaN: evaluated here). Near the deepest point f' ~ 0, and Newton
     alone would overshoot the tiny arc of a shallow contact by orders of magnitude.
-    """
-    r = _crossings_from_seed_t(t0, f0, df0, d2f0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
-                               xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
-    return r[0], r[1], r[2], r[3], r[4], r[5], r[6]
-
-
-@njit(cache=CACHE, fastmath=FASTMATH)
-def _crossings_from_seed_t(t0, f0, df0, d2f0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
-                           xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter):
-    """``_crossings_from_seed`` plus, at A and at B, i's world tangent d/dtau and j's world gradient
-    (``_exit_root``): (ta, tb, ok, ax, ay, bx, by, tax, tay, gax, gay, tbx, tby, gbx, gby, have_t)."""
+    Returns (ta, tb, ok, ax, ay, bx, by, tax, tay, gax, gay, tbx, tby, gbx, gby, have_t): the world
+    points A, B [m], and at each i's world tangent d/dtau and j's world gradient (``_exit_root``;
+    have_t False when either walk evaluated no point)."""
     c2 = d2f0
     if not math.isfinite(c2):
         c2 = _cross_eval2(t0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j,
@@ -1276,8 +1267,8 @@ def _intersection_core(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj,
     if status != 1:
         return status, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, ux, uy
     (ta, tb, ok, ax, ay, bx, by, tax, tay, gax, gay, tbx, tby, gbx, gby,
-     have_t) = _crossings_from_seed_t(t0, f0, df0, d2f0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
-                                      xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
+     have_t) = _crossings_from_seed(t0, f0, df0, d2f0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+                                    xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
     if not ok:
         return -1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     if have_t:  # the arcs' middles from the crossings' tangents: no chart or F_j evaluation
@@ -1820,8 +1811,8 @@ def _overlap_area(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, 
                                                        k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
         if status != 1:
             return -1, 0.0, 0.0
-    ta, tb, ok, _, _, _, _ = _crossings_from_seed(t0, f0, df0, d2f0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
-                                                  xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
+    ta, tb, ok = _crossings_from_seed(t0, f0, df0, d2f0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+                                      xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)[:3]
     if not ok:
         return -1, 0.0, 0.0
     lax, lay, _, _ = _chart(ta, Ai, Bi, n1i, n2i, k1i, k2i)
