@@ -147,6 +147,7 @@ from solver.shapes import (
     _pow_pos,
     _powabs,
     _support_local,
+    _support_local_w,
     _to_local,
     check_shapes,
 )
@@ -661,10 +662,73 @@ def _bisector_starts(ax, ay, bx, by, dtau, tax, tay, tbx, tby, gax, gay, gbx, gb
 
 @njit(cache=CACHE, fastmath=FASTMATH)
 def _seed_eval(ux, uy, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j):
-    """i's support point along the unit world direction u: F_j there, world grad F_j, local point, h_i."""
-    lx, ly, h = _support_local(Ai, Bi, n1i, n2i, ci * ux + si * uy, -si * ux + ci * uy)
+    """i's support point along the unit world direction u: F_j there, world grad F_j, local point, h_i
+    and the point's boundary terms |x/A_i|^n1i, |y/B_i|^n2i (``_support_local_w``)."""
+    lx, ly, h, wx, wy = _support_local_w(Ai, Bi, n1i, n2i, ci * ux + si * uy, -si * ux + ci * uy)
     F, Gx, Gy = _world_grad(xi + ci * lx - si * ly, yi + si * lx + ci * ly, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
-    return F, Gx, Gy, lx, ly, h
+    return F, Gx, Gy, lx, ly, h, wx, wy
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _seed_derivs(t, lx, ly, wx, wy, F, Gx, Gy, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+                 xj, yj, cj, sj, Aj, Bj, n1j, n2j):
+    """``_cross_eval2``'s (f, f', f'', m) at the seed, i's support point (lx, ly) at chart parameter
+    t = ``_seed_tau``, with no ``pow``: the chart's g, g', g'' follow from the point and its boundary
+    terms wx = |lx/A_i|^n1i, wy = |ly/B_i|^n2i (on the half parametrised by y, g = |lx|/A_i,
+    t^m = wy, 1 - t^m = wx; ``_chart_g2``'s formulas), and F_j's second derivatives from its first,
+    d²|u|^n/du² = (n - 1) (d|u|^n/du) / u, with F_j and its gradient (F, Gx, Gy) [1/m] already
+    known there (``_seed_eval``). Returns (f, df, d2f, m, ok); ok False (values unset) where a
+    coordinate is 0 (those formulas divide by it) or ``_chart2`` would take the other chart half at
+    t: then the caller evaluates."""
+    ax = abs(lx) / Ai
+    ay = abs(ly) / Bi
+    fl = math.floor(t)
+    q = int(fl) % 4
+    r = t - fl
+    if q == 1 or q == 3:
+        r = 1.0 - r
+    yhalf = ay <= k2i
+    if (r <= 0.5) != yhalf or not (ax > 0.0 and ay > 0.0 and wx > 0.0 and wy > 0.0):
+        return 0.0, 0.0, 0.0, 0.0, False
+    if yhalf:  # _chart_g2(ay, n2i, n1i, A_i): g = ax, w = wy, 1 - w = wx
+        d = -Ai * ax / wx * (n2i / n1i) * (wy / ay)
+        dd = d / ay * ((n2i - 1.0) + (1.0 - 1.0 / n1i) * n2i * wy / wx)
+        c = 2.0 * k2i
+        dlx, dly, ddlx, ddly = d * c, Bi * c, dd * c * c, 0.0
+    else:  # _chart_g2(ax, n1i, n2i, B_i): g = ay, w = wx, 1 - w = wy
+        d = -Bi * ay / wy * (n1i / n2i) * (wx / ax)
+        dd = d / ax * ((n1i - 1.0) + (1.0 - 1.0 / n2i) * n1i * wx / wy)
+        c = 2.0 * k1i
+        dlx, dly, ddlx, ddly = -c * Ai, -c * d, 0.0, dd * c * c
+    if q == 1:  # the quadrant signs of _chart2
+        dly, ddlx = -dly, -ddlx
+    elif q == 2:
+        dlx, dly, ddlx, ddly = -dlx, -dly, -ddlx, -ddly
+    elif q == 3:
+        dlx, ddly = -dlx, -ddly
+    wdx = ci * dlx - si * dly
+    wdy = si * dlx + ci * dly
+    wddx = ci * ddlx - si * ddly
+    wddy = si * ddlx + ci * ddly
+    px, py = _to_local(xi + ci * lx - si * ly, yi + si * lx + ci * ly, xj, yj, cj, sj)
+    if px == 0.0 or py == 0.0:
+        return 0.0, 0.0, 0.0, 0.0, False
+    tx = cj * wdx + sj * wdy
+    ty = -sj * wdx + cj * wdy
+    aax = cj * wddx + sj * wddy
+    aay = -sj * wddx + cj * wddy
+    gu = cj * Gx + sj * Gy  # j's local gradient
+    gv = -sj * Gx + cj * Gy
+    hu = (n1j - 1.0) * gu / px
+    hv = (n2j - 1.0) * gv / py
+    df = gu * tx + gv * ty
+    d2f = hu * tx * tx + hv * ty * ty + gu * aax + gv * aay
+    if n1j == n2j:
+        deg = n1j
+    else:
+        tot = F + 1.0
+        deg = (px * gu + py * gv) / tot if tot > 0.0 else 0.5 * (n1j + n2j)
+    return F, df, d2f, deg, True
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
@@ -719,7 +783,7 @@ def _intersection_seed_u(ux, uy, check_axis, xi, yi, ci, si, Ai, Bi, n1i, n2i, k
     Returns (tau, f, df, d2f, status, ux, uy): status 1 found, 0 separated by the world axis
     (ux, uy), 3 not found; f, df, d2f = f and its derivatives at tau.
     """
-    F, Gx, Gy, lx, ly, h = _seed_eval(ux, uy, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+    F, Gx, Gy, lx, ly, h, wx, wy = _seed_eval(ux, uy, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
     if check_axis and F >= 0.0:
         vx = -(cj * ux + sj * uy)
         vy = -(-sj * ux + cj * uy)
@@ -740,19 +804,22 @@ def _intersection_seed_u(ux, uy, check_axis, xi, yi, ci, si, Ai, Bi, n1i, n2i, k
             break
         ux = -Gx / gn
         uy = -Gy / gn
-        lx2, ly2, _ = _support_local(Ai, Bi, n1i, n2i, ci * ux + si * uy, -si * ux + ci * uy)
+        lx2, ly2, _, wx2, wy2 = _support_local_w(Ai, Bi, n1i, n2i, ci * ux + si * uy, -si * ux + ci * uy)
         F2, Gx2, Gy2 = _world_grad(xi + ci * lx2 - si * ly2, yi + si * lx2 + ci * ly2, xj, yj, cj, sj,
                                    Aj, Bj, n1j, n2j)
         if not (F2 < F):
             break
-        F, Gx, Gy, lx, ly = F2, Gx2, Gy2, lx2, ly2
-    if F < 0.0:
-        t = _seed_tau(lx, ly, Ai, Bi, k1i, k2i)
-        f, df, d2, _, _, _, _, _, _, _ = _cross_eval2(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj,
-                                                   cj, sj, Aj, Bj, n1j, n2j)
-        if f < 0.0:
-            return t, f, df, d2, 1, 0.0, 0.0
-    return _descend(_seed_tau(lx, ly, Ai, Bi, k1i, k2i), xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+        F, Gx, Gy, lx, ly, wx, wy = F2, Gx2, Gy2, lx2, ly2, wx2, wy2
+    # the seed's f and its derivatives along i's chart, from what is known there (no evaluation)
+    t = _seed_tau(lx, ly, Ai, Bi, k1i, k2i)
+    f, df, d2, deg, known = _seed_derivs(t, lx, ly, wx, wy, F, Gx, Gy, xi, yi, ci, si, Ai, Bi, n1i, n2i,
+                                         k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
+    if not known:
+        f, df, d2, _, _, _, _, _, _, deg = _cross_eval2(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj,
+                                                        cj, sj, Aj, Bj, n1j, n2j)
+    if f < 0.0:
+        return t, f, df, d2, 1, 0.0, 0.0
+    return _descend(t, f, df, d2, deg, Gx, Gy, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
                     xj, yj, cj, sj, Aj, Bj, n1j, n2j)
 
 
@@ -788,11 +855,16 @@ def _descent_root_step(f, df, deg, dirn, step):
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
-def _descend(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j):
-    """Minimise f(tau) = F_j(x_i(tau)) from t until f < 0: Newton steps (``_descent_newton``) where
-    they go on downhill, else a 0.02 step downhill, then secant steps (1x to 4x the last step),
-    until the minimum is bracketed, then Illinois regula falsi; every third Illinois point, and the
-    last, also tries j's normal there as a separating axis (``_grad_separates``, j's gradient from the evaluation, ``_cross_eval2g``). Where Newton's step
+def _descend(t, f, df, d2, deg, Gx, Gy, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj,
+             Bj, n1j, n2j):
+    """Minimise f(tau) = F_j(x_i(tau)) from t (f >= 0 there, with its derivatives df, d2, F_j's local
+    degree deg as ``_cross_eval2`` gives them and j's world gradient (Gx, Gy) [1/m]) until f < 0.
+    A start at the minimiser already (f' = 0, or a Newton step below 1e-5: the seed's common-normal
+    step often lands there) first tries j's normal there as the separating axis. Then: Newton steps
+    (``_descent_newton``) where they go on downhill, else a 0.02 step downhill, then secant steps
+    (1x to 4x the last step), until the minimum is bracketed, then Illinois regula falsi; every third
+    Illinois point, and the last, also tries j's normal there as a separating axis
+    (``_grad_separates``, j's gradient from the evaluation, ``_cross_eval2g``). Where Newton's step
     does not apply at the start, the first step is ``_descent_root_step``'s instead of 0.02.
     Evaluations by ``_cross_eval2``, so that the point found comes with its analytic f''. The secant
     and regula falsi steps interpolate q = f'/(f + 1) = (ln(F_j + 1))', which has the sign of f' (so
@@ -800,10 +872,6 @@ def _descend(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, 
     a steep n = 17 side of the bracket pinned the regula falsi point to the other end.
     Returns (tau, f, df, d2f, status 1 found / 0 separated / 3 not found, ux, uy), (ux, uy) the
     separating world axis when status is 0."""
-    f, df, d2, _, _, _, _, _, _, deg = _cross_eval2(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj,
-                                                    cj, sj, Aj, Bj, n1j, n2j)
-    if f < 0.0:
-        return t, f, df, d2, 1, 0.0, 0.0
     dirn = -1.0 if df > 0.0 else 1.0
     step = 0.02
     a = t
@@ -815,6 +883,11 @@ def _descend(t, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, 
     dfb = df
     qb = qa
     nw = _descent_newton(f, df, d2, deg, dirn)
+    if df == 0.0 or (nw != 0.0 and abs(nw) <= 1e-5):
+        sep, ux, uy = _grad_separates(Gx, Gy, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj,
+                                      n1j, n2j)
+        if sep:
+            return t, f, df, d2, 0, ux, uy
     if nw == 0.0:
         nw = _descent_root_step(f, df, deg, dirn, step)
     tn = a + nw

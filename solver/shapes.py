@@ -278,12 +278,14 @@ def _boundary_local(t, A, B, n1, n2):
 
 @njit(cache=CACHE, fastmath=FASTMATH)
 def _support_dual(A, B, n, ax, by, dx, dy):
-    """Closed-form support point and value for n1 == n2 = n != 2, ax = |A dx| > 0, by = |B dy| > 0.
+    """Closed-form support point and value for n1 == n2 = n != 2, ax = |A dx| > 0, by = |B dy| > 0,
+    and the point's two boundary terms |x/A|^n, |y/B|^n (free: 1/S and T/S below).
 
     Scaled by the larger term so the powers cannot overflow/underflow for large q = n/(n-1): with
     m = max(ax, by), T = (min/m)^q, S = 1 + T, h = m S^(1/q); and (ax/h)^(q-1) = (ax/m)^q h / (S ax)
     (same for by), so the point needs no further pow: two in all (T and S^(1/q)), none for
     quarter-integer q. (A separate kernel keeps ``_support_local`` small enough to inline.)
+    Returns (px, py, h, wx, wy).
     """
     q = n / (n - 1.0)
     if ax >= by:
@@ -293,6 +295,8 @@ def _support_dual(A, B, n, ax, by, dx, dy):
         r = h / S
         px = A * math.copysign(r / ax, dx)
         py = B * math.copysign(T * r / by, dy)
+        wx = 1.0 / S
+        wy = T * wx
     else:
         T = _pow_pos(ax / by, q)
         S = 1.0 + T
@@ -300,7 +304,9 @@ def _support_dual(A, B, n, ax, by, dx, dy):
         r = h / S
         px = A * math.copysign(T * r / ax, dx)
         py = B * math.copysign(r / by, dy)
-    return px, py, px * dx + py * dy
+        wy = 1.0 / S
+        wx = T * wy
+    return px, py, px * dx + py * dy, wx, wy
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
@@ -309,26 +315,39 @@ def _support_local(A, B, n1, n2, dx, dy):
 
     n1 == n2: closed form (dual norm). n1 != n2: ``_support_mixed``.
     """
+    px, py, h, _, _ = _support_local_w(A, B, n1, n2, dx, dy)
+    return px, py, h
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _support_local_w(A, B, n1, n2, dx, dy):
+    """``_support_local`` plus the support point's boundary terms wx = |px/A|^n1, wy = |py/B|^n2
+    (wx + wy = 1 to rounding), from what the support solve computes anyway (no further ``pow``):
+    (px, py, h, wx, wy). The seed of the cold ``intersection`` solve takes the chart derivatives
+    there from them (``solver.contact._seed_derivs``)."""
     ax = abs(A * dx)
     by = abs(B * dy)
     if ax == 0.0:
         py = B if dy >= 0.0 else -B
-        return 0.0, py, by
+        return 0.0, py, by, 0.0, 1.0
     if by == 0.0:
         px = A if dx >= 0.0 else -A
-        return px, 0.0, ax
+        return px, 0.0, ax, 1.0, 0.0
     if n1 == n2:
         n = n1
         if n == 2.0:
             h = math.sqrt(ax * ax + by * by)
-            return A * A * dx / h, B * B * dy / h, h
+            ux = ax / h
+            uy = by / h
+            return A * A * dx / h, B * B * dy / h, h, ux * ux, uy * uy
         return _support_dual(A, B, n, ax, by, dx, dy)
     return _support_mixed(A, B, n1, n2, ax, by, dx, dy)
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
 def _support_mixed(A, B, n1, n2, ax, by, dx, dy):
-    """Support point and value for n1 != n2, ax = |A dx| > 0, by = |B dy| > 0.
+    """Support point and value for n1 != n2, ax = |A dx| > 0, by = |B dy| > 0, and the point's
+    boundary terms (px, py, h, wx, wy) (``_support_local_w``).
 
     With a = ax/n1, b = by/n2, p_i = n_i/(n_i - 1) and t = ln(mu a) (mu the Lagrange factor),
     |x/A| = exp(t/(n1 - 1)), |y/B| = exp((t + dl)/(n2 - 1)), dl = ln(b/a) (one ``log`` of the ratio,
@@ -378,9 +397,13 @@ def _support_mixed(A, B, n1, n2, ax, by, dx, dy):
         t = tn
         if abs(st) <= (SUPPORT_HALLEY_STEP if cubic else SUPPORT_TOL):
             break
-    px = A * math.copysign(_fast_exp(t / (n1 - 1.0)), dx)
-    py = B * math.copysign(_fast_exp((t + dl) / (n2 - 1.0)), dy)
-    return px, py, px * dx + py * dy
+    ex = _fast_exp(t / (n1 - 1.0))
+    ey = _fast_exp((t + dl) / (n2 - 1.0))
+    px = A * math.copysign(ex, dx)
+    py = B * math.copysign(ey, dy)
+    # |x/A|^n1 = |x/A| |x/A|^(n1 - 1) = ex e^t, |y/B|^n2 = ey e^(t + dl)
+    et = _fast_exp(t)
+    return px, py, px * dx + py * dy, ex * et, ey * _fast_exp(t + dl)
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)

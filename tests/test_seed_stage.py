@@ -11,6 +11,10 @@
   of the parametric form;
 - ``solver.contact._separates`` (exact support values only where the lower bounds leave it open)
   against the dense support of ``tests/naive.py``;
+- ``solver.shapes._support_local_w``'s boundary terms |x/A|^n1, |y/B|^n2 at the support point
+  against long-double powers of the long-double support point, and ``solver.contact._seed_derivs``
+  (the seed's f, f', f'' along i's chart without ``pow``) against long-double central differences of
+  F_j along a long-double form of the chart;
 - the cold ``intersection`` on real-exponent pairs (``n1 != n2``, n1 == n2 real) against the
   high-precision chord reference of ``tests/naive.py``, shallow and deep, and just-apart pairs.
 """
@@ -24,7 +28,7 @@ from numba import njit
 from solver import contact
 from solver.contact import METHOD_IDS, NO_FALLBACK, WARM_SIZE, _pp_contact
 from solver.fastpow import FAST_EXP_ARG_MAX, _fast_exp, _fast_log
-from solver.shapes import _support_local
+from solver.shapes import _support_local, _support_local_w
 from tests import naive
 
 RNG_SEED = 20261213
@@ -62,6 +66,17 @@ def _support_many(s, d, out):
         out[k, 0] = px
         out[k, 1] = py
         out[k, 2] = h
+
+
+@njit(cache=False)
+def _support_w_many(s, d, out):
+    for k in range(s.shape[0]):
+        px, py, h, wx, wy = _support_local_w(s[k, 0], s[k, 1], s[k, 2], s[k, 3], d[k, 0], d[k, 1])
+        out[k, 0] = px
+        out[k, 1] = py
+        out[k, 2] = h
+        out[k, 3] = wx
+        out[k, 4] = wy
 
 
 @njit(cache=False)
@@ -247,6 +262,110 @@ def test_support_lower_exact_for_ellipses_and_tight_for_flat_faces():
     ratio = low[:200] / ref
     assert ratio.max() <= 1.0 + 1e-15
     assert ratio.min() > 0.97  # the octagon's gap to an n = 25 face: < 3 % of h
+
+
+# ------------------------------------------------------------------------- seed boundary terms
+@needs_ld
+@pytest.mark.parametrize("mixed", [True, False])
+def test_support_boundary_terms_match_long_double_powers(mixed):
+    """wx = |px/A|^n1 and wy = |py/B|^n2 of the support point, which the support solve gives without a
+    further ``pow``, against long-double powers of the long-double support point (n1 == n2 real and
+    n1 != n2, ellipses, directions next to the axes and on them); the point itself is
+    ``_support_local``'s, bit for bit."""
+    rng = np.random.default_rng(RNG_SEED + 11)
+    s = _random_shapes(rng, 4000, mixed=mixed)
+    s[:200, 2:] = 2.0  # ellipses
+    d = _directions(rng, 4000)
+    d[-2:] = [[1.0, 0.0], [0.0, -1.0]]
+    out = np.zeros((4000, 5))
+    _support_w_many(s, d, out)
+    ref3 = np.zeros((4000, 3))
+    _support_many(s, d, ref3)
+    assert np.array_equal(out[:, :3], ref3)
+    px, py, _ = _ld_support(s[:-2], d[:-2])
+    wx = np.r_[np.abs(px / s[:-2, 0].astype(LD)) ** s[:-2, 2].astype(LD), 1, 0]
+    wy = np.r_[np.abs(py / s[:-2, 1].astype(LD)) ** s[:-2, 3].astype(LD), 0, 1]
+    assert np.max(np.abs(out[:, 3] - wx.astype(float))) < 1e-12
+    assert np.max(np.abs(out[:, 4] - wy.astype(float))) < 1e-12
+    assert np.max(np.abs(out[:, 3] + out[:, 4] - 1.0)) < 1e-12
+
+
+def _ld_chart_f(tau, si, pose_i, sj, pose_j):
+    """f(tau) = F_j(x_i(tau)) in long double, i's chart written out from its definition (period 4;
+    on [0, 1] the half r <= 1/2 is parametrised by y = 2 r 2^(-1/n2) B, the other by
+    x = 2 (1 - r) 2^(-1/n1) A; quadrants 1-3 by reflection)."""
+    A, B, n1, n2 = (LD(v) for v in si)
+    k1 = LD(2) ** (-1 / n1)
+    k2 = LD(2) ** (-1 / n2)
+    q = np.floor(tau).astype(int) % 4
+    r = tau - np.floor(tau)
+    r = np.where(q % 2 == 1, 1 - r, r)
+    eta = 2 * r * k2
+    xi = 2 * (1 - r) * k1
+    yh = r <= 0.5
+    with np.errstate(invalid="ignore"):
+        x = np.where(yh, A * np.abs(1 - eta ** n2) ** (1 / n1), A * xi)
+        y = np.where(yh, B * eta, B * np.abs(1 - xi ** n1) ** (1 / n2))
+    x = np.where((q == 1) | (q == 2), -x, x)
+    y = np.where(q >= 2, -y, y)
+    ci, s_i = np.cos(LD(pose_i[2])), np.sin(LD(pose_i[2]))
+    cj, s_j = np.cos(LD(pose_j[2])), np.sin(LD(pose_j[2]))
+    wx = LD(pose_i[0]) + ci * x - s_i * y - LD(pose_j[0])
+    wy = LD(pose_i[1]) + s_i * x + ci * y - LD(pose_j[1])
+    u = (cj * wx + s_j * wy) / LD(sj[0])
+    v = (-s_j * wx + cj * wy) / LD(sj[1])
+    return np.abs(u) ** LD(sj[2]) + np.abs(v) ** LD(sj[3]) - 1
+
+
+@needs_ld
+def test_seed_derivatives_match_long_double_differences_of_the_chart():
+    """At i's support point along the centre line (the cold seed), ``_seed_derivs``'s f, f', f'' (from
+    the point, its boundary terms and F_j's gradient: no ``pow``) against a long-double evaluation and
+    central differences of F_j along i's chart (steps 1e-4 and 2e-4 chart units, extrapolated) where
+    both shapes are C2 (n >= 2), and against the ``pow``-based evaluation ``_cross_eval2`` there on
+    every pair; real-exponent pairs, n1 != n2 included. The chart half it takes is the one ``_chart2``
+    takes at that parameter, or it declines (ok False) and the caller evaluates."""
+    rng = np.random.default_rng(RNG_SEED + 12)
+    h = LD(1e-4)
+    checked = 0
+    smooth = 0
+    for k in range(240):
+        si = naive.random_shape(rng, ("mixed", "super", "ellipse")[k % 3], size=1e-3)
+        sj = naive.random_shape(rng, naive.FAMILIES[k % 4], size=1e-3)
+        gap = -min(si[1], sj[1]) * 10 ** rng.uniform(-4, -0.7)
+        pi, pj = naive.place_pair(rng, si, sj, gap)
+        ci, s_i, cj, s_j = math.cos(pi[2]), math.sin(pi[2]), math.cos(pj[2]), math.sin(pj[2])
+        k1, k2 = contact._kk(si[2], si[3])
+        d = math.hypot(pj[0] - pi[0], pj[1] - pi[1])
+        ux, uy = (pj[0] - pi[0]) / d, (pj[1] - pi[1]) / d
+        F, Gx, Gy, lx, ly, _, wx, wy = contact._seed_eval(ux, uy, pi[0], pi[1], ci, s_i, *si, pj[0], pj[1],
+                                                          cj, s_j, *sj)
+        t = contact._seed_tau(lx, ly, si[0], si[1], k1, k2)
+        f, df, d2f, deg, ok = contact._seed_derivs(t, lx, ly, wx, wy, F, Gx, Gy, pi[0], pi[1], ci, s_i, *si,
+                                                   k1, k2, pj[0], pj[1], cj, s_j, *sj)
+        if not ok:
+            continue
+        checked += 1
+        # the same values as evaluating the chart and F_j there (``pow``-based), every pair
+        ev = contact._cross_eval2(t, pi[0], pi[1], ci, s_i, *si, k1, k2, pj[0], pj[1], cj, s_j, *sj)
+        for a, b in zip((f, df, d2f, deg), (ev[0], ev[1], ev[2], ev[9])):
+            assert abs(a - b) <= 1e-9 * (abs(b) + abs(ev[1]) + abs(ev[0]) + 1.0), (si, sj)
+        if min(si[2], si[3], sj[2], sj[3]) < 2.0:
+            continue  # |u|^n, n < 2, has no second derivative on the axes: differences do not converge
+        smooth += 1
+        fmm, fm, f0, fp, fpp = _ld_chart_f(LD(t) + h * np.array([-2, -1, 0, 1, 2], dtype=LD), si, pi, sj, pj)
+        scale = abs(float(f0)) + 1.0
+        assert abs(f - float(f0)) < 1e-10 * scale, (si, sj)  # the support point is on the boundary to rounding
+        # central differences with steps h and 2h, Richardson-extrapolated (truncation ~h^4)
+        d1 = float((4 * (fp - fm) / (2 * h) - (fpp - fmm) / (4 * h)) / 3)
+        d2 = float((4 * (fp - 2 * f0 + fm) / (h * h) - (fpp - 2 * f0 + fmm) / (4 * h * h)) / 3)
+        assert abs(df - d1) < 1e-6 * (abs(d1) + scale), (si, sj, df, d1)
+        assert abs(d2f - d2) < 1e-4 * (abs(d2) + abs(d1) + scale), (si, sj, d2f, d2)
+        if sj[2] == sj[3]:
+            assert deg == sj[2]
+        else:
+            assert min(sj[2], sj[3]) * (1 - 1e-12) <= deg <= max(sj[2], sj[3]) * (1 + 1e-12)
+    assert checked >= 200 and smooth >= 60
 
 
 # ------------------------------------------------------------------------------- seed chart inverse
