@@ -240,8 +240,8 @@ def _chart_g(t, m, n, S):
     om = 1.0 - w
     g = math.sqrt(om) if n == 2.0 else _pow_pos(om, 1.0 / n)
     d = 0.0
-    if t > 0.0:
-        d = -S * g / om * (m / n) * (w / t)
+    if t > 0.0:  # w / (t (1 - w)) divides while g's pow runs: g is the last factor
+        d = (-S * (m / n)) * (w / (t * om)) * g
     return g, d, w, om
 
 
@@ -305,7 +305,8 @@ def _chart_g2(t, m, n, S):
         sg = S * g * iom
         return g, -sg * tm1, -sg * (m - 1.0) * tm2 * iom
     g, d, w, om = _chart_g(t, m, n, S)
-    dd = d / t * ((m - 1.0) + (1.0 - 1.0 / n) * m * w / om) if t > 0.0 else 0.0
+    # d multiplies last (its pow is the long chain); w / (t (1 - w)) is _chart_g's quotient
+    dd = d * ((m - 1.0) / t + (1.0 - 1.0 / n) * m * (w / (t * om))) if t > 0.0 else 0.0
     return g, d, dd
 
 
@@ -485,12 +486,16 @@ def _chart_world(tau, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i):
 @njit(cache=CACHE, fastmath=FASTMATH)
 def _halley_step(F, df, d2):
     """Step to subtract along a ray: Halley's F/F' / (1 - F F'' / (2 F'^2)) while its denominator
-    is > 1/2 (near the root), else Newton's F/F'. Returns (step, cubic): cubic when Halley's."""
-    st = F / df
-    den = 1.0 - 0.5 * st * d2 / df
-    if den > 0.5:  # False for NaN (an infinite F'' at an n < 2 axis point): Newton
-        return st / den, True
-    return st, False
+    is > 1/2 (near the root), else Newton's F/F'. Returns (step, cubic): cubic when Halley's.
+    Written with one division on the iteration's dependency chain, 2 F F' / (2 F'^2 - F F''),
+    and the test 2 F'^2 - F F'' > F'^2 (the same for either sign of F'). An infinite F'' (an n < 2
+    axis point) gives Newton's step for F > 0 or F = 0 (the test is False, also for NaN) and a
+    zero Halley step for F < 0, as the quotient form does."""
+    gg = df * df
+    den = 2.0 * gg - F * d2
+    if den > gg:
+        return (2.0 * F * df) / den, True
+    return F / df, False
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)

@@ -209,7 +209,8 @@ def _powabs_d2(u, n):
     if au == 0.0:
         return 0.0, 0.0, (0.0 if n > 2.0 else math.inf)
     p = _pow_pos(au, n - 1.0)
-    return p * au, (n * p if u > 0.0 else -n * p), n * (n - 1.0) * (p / au)
+    # 1 / |u| divides while the pow runs
+    return p * au, (n * p if u > 0.0 else -n * p), (n * (n - 1.0) * (1.0 / au)) * p
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
