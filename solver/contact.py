@@ -37,8 +37,10 @@ Methods (``METHODS``, ids in ``METHOD_IDS``):
   transform of f that grows like the squared distance, else a first step towards j's boundary and
   secant steps on f'/(f + 1), until the minimiser is bracketed, then Illinois on f'/(f + 1)) until
   a point inside j appears (``_descend``); the seed's chart parameter is a first guess
-  (``_seed_tau``), every "inside" is the exactly evaluated f < 0 of a chart point. Every chart
-  evaluation gives f, f' and the
+  (``_seed_tau``), every "inside" is an exactly evaluated f < 0 at a boundary point of i: the
+  support point itself at the start (its f, f', f'' along the chart come without an evaluation,
+  from the support solve's boundary terms and F_j's gradient there, ``_seed_derivs``), else a
+  chart point. Every chart evaluation gives f, f' and the
   analytic f'' (``_cross_eval2``: the chart's second derivative and j's diagonal Hessian come from
   the same ``pow`` as f). From the seed each crossing is found by walking out (``_exit_root``): a
   first step from the quadratic model of f, then Halley's method (Newton where Halley's denominator
