@@ -45,6 +45,12 @@ Kernels (``@njit``):
   series), within an ulp or two (tests/test_seed_stage.py against long-double ``expl``/``logl``);
   libm's ``exp``/``log`` outside the fast domain (``|x| > 708``, NaN; ``a`` zero, negative,
   subnormal, infinite or NaN). For the ``n1 != n2`` support solve of ``solver.shapes``.
+- ``_sincos(x) -> (sin x, cos x)``: both from one argument reduction, x = k pi/2 + r by a
+  two-part pi/2 (fdlibm's 33-bit head, so k pi/2_head and its difference with x are exact for
+  |k| < 2^20; one rounding for the tail), |r| <= pi/4, then fdlibm's degree-13 sine and degree-14
+  cosine kernels; absolute error below 2e-16 (tests/test_fastpow.py against long-double
+  ``sinl``/``cosl``), libm's ``sin``/``cos`` beyond |x| = ``SINCOS_ARG_MAX`` (8.2e5 rad) and for
+  NaN or infinity. For a particle's rotation, (cos theta, sin theta) once per seed and step.
 - ``_as_int64(x)`` / ``_as_float64(i)``: bit casts between float64 and int64 (Numba intrinsics)
 - ``_fma(x, y, z) -> x*y + z`` with one rounding (Numba intrinsic)
 """
@@ -62,7 +68,7 @@ from numba.extending import intrinsic
 from solver._jit import CACHE, FASTMATH
 
 __all__ = ["LOG_TABLE_BITS", "EXP_TABLE_BITS", "FAST_ARG_MIN", "FAST_EXP_MAX", "FAST_LOG2_MAX",
-           "FAST_EXP_ARG_MAX"]
+           "FAST_EXP_ARG_MAX", "SINCOS_ARG_MAX"]
 
 #: log2 of the number of subintervals of the mantissa range in the logarithm table.
 LOG_TABLE_BITS = 8
@@ -84,6 +90,18 @@ _OFF = 0x3FF0000000000000 - (149 * (1 << 44) + ((1 << 45) + 1) // 3)
 _SHIFT = 1.5 * 2.0**45
 #: Largest |x| taken by ``_fast_exp`` (e^x stays a normal finite double); beyond it: libm ``exp``.
 FAST_EXP_ARG_MAX = 708.0
+#: Largest |x| [rad] taken by ``_sincos`` (the quadrant count k stays below 2^19, so k times the
+#: 33-bit head of pi/2 is exact); beyond it: libm ``sin`` / ``cos``.
+SINCOS_ARG_MAX = 2.0**19 * 1.5707963267948966
+_TWO_OVER_PI = 0.63661977236758134308
+#: fdlibm's pi/2 split: a 33-bit head and the double nearest to pi/2 minus it
+_PIO2_HI = 1.57079632673412561417e+00
+_PIO2_LO = 6.07710050650619224932e-11
+#: fdlibm's __kernel_sin / __kernel_cos coefficients (|r| <= pi/4)
+_S1, _S2, _S3 = -1.66666666666666324348e-01, 8.33333333332248946124e-03, -1.98412698298579493134e-04
+_S4, _S5, _S6 = 2.75573137070700676789e-06, -2.50507602534068634195e-08, 1.58969099521155010221e-10
+_C1, _C2, _C3 = 4.16666666666666019037e-02, -1.38888888888741095749e-03, 2.48015872894767294178e-05
+_C4, _C5, _C6 = -2.75573143513906633035e-07, 2.08757232129817482790e-09, -1.13596475577881948265e-11
 
 
 # ------------------------------------------------------------------------------------- intrinsics
@@ -298,3 +316,26 @@ def _fast_log(a):
     p = _fma(r2, _fma(r2, _fma(r2, 1.0 / 7.0 * r - 1.0 / 6.0, _fma(r, 0.2, -0.25)),
                       _fma(r, 1.0 / 3.0, -0.5)), r)
     return _fma(t, _LN2_HI, _fma(t, _LN2_LO, p))
+
+
+@njit(cache=CACHE, fastmath=FASTMATH, inline="always")
+def _sincos(x):
+    """(sin x, cos x) for float64 x [rad], absolute error below 2e-16 (see the module docstring);
+    libm's ``sin`` / ``cos`` for |x| > SINCOS_ARG_MAX, infinity or NaN."""
+    if not (abs(x) <= SINCOS_ARG_MAX):
+        return math.sin(x), math.cos(x)
+    k = math.floor(_fma(x, _TWO_OVER_PI, 0.5))  # the nearest quadrant count (an int64)
+    kf = float(k)
+    r = _fma(-kf, _PIO2_HI, x)  # exact: kf * head has <= 53 bits, and x is within a factor 2 of it
+    r = _fma(-kf, _PIO2_LO, r)
+    z = r * r
+    sp = _fma(z, _fma(z, _fma(z, _fma(z, _fma(z, _S6, _S5), _S4), _S3), _S2), _S1)
+    sr = _fma(r * z, sp, r)
+    cp = _fma(z, _fma(z, _fma(z, _fma(z, _fma(z, _C6, _C5), _C4), _C3), _C2), _C1)
+    cr = 1.0 - _fma(-z * z, cp, 0.5 * z)
+    # the quadrant by selects and a sign, not a four-way branch (a seed's quadrant is random)
+    odd = (k & 1) != 0
+    sg = float(1 - (k & 2))
+    so = cr if odd else sr
+    co = -sr if odd else cr
+    return sg * so, sg * co
