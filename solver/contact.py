@@ -1603,8 +1603,10 @@ def _newton_downhill(x, y, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj,
 def _paper(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, tol, max_iter,
            hxi, hyi, hxj, hyj):
     """The published method (see the module docstring). Returns (code, overlap, nx, ny, px, py)."""
-    si, ci = _sincos(thi)
-    sj, cj = _sincos(thj)
+    ci = math.cos(thi)
+    si = math.sin(thi)
+    cj = math.cos(thj)
+    sj = math.sin(thj)
     # overlap rectangle of the two bounding rectangles; an edge comes from box 0 (i) or 1 (j)
     if xi - hxi >= xj - hxj:
         x_lo, bxl = xi - hxi, 0
@@ -1859,8 +1861,10 @@ def _overlap_area(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, 
     ``warm`` (4,) float64 is only used (as in ``_pp_contact``, the same array may be passed) when the
     seed needs the MTD. Returns (code, area, L): code 0 apart, 1 ok, -1 failure (then area = L = 0).
     """
-    si, ci = _sincos(thi)
-    sj, cj = _sincos(thj)
+    ci = math.cos(thi)
+    si = math.sin(thi)
+    cj = math.cos(thj)
+    sj = math.sin(thj)
     if Ai == Bi and Aj == Bj and n1i == 2.0 and n2i == 2.0 and n1j == 2.0 and n2j == 2.0:
         d = math.hypot(xj - xi, yj - yi)
         if d >= Ai + Aj:

@@ -106,7 +106,6 @@ from solver._jit import CACHE, FASTMATH
 from solver.broadphase import _build_pairs, _build_walls, build_wall_grid
 from solver.disc_pairs import _disc_rows
 from solver.errors import SolverError
-from solver.fastpow import _sincos
 from solver.forces import EXT_CACHE, _gather_pairs, _pair_rows, _wall_rows, damping_ratio
 from solver.integrate import (_commit_one, _kick_predict_par, _kick_predict_range, _predict_par,
                               _predict_range)
@@ -202,9 +201,8 @@ def _advance_range(lo, hi, commit, PT, WL, WG, PR, TB, fpar, ipar, hist_dt, gx, 
         if has_shapes:
             if isdisc[i] == 0:
                 thi = th[i]
-                sn, cs = _sincos(thi)
-                aabb[i, 2] = cs
-                aabb[i, 3] = sn
+                aabb[i, 2] = math.cos(thi)
+                aabb[i, 3] = math.sin(thi)
                 # the exact box at the nearest multiple q*AABB_DTH of the angle (recomputed only when q
                 # changes, a pure function of theta, so resumed runs agree bitwise), grown by
                 # rb |theta - q*AABB_DTH|: rotating a shape by a moves its support values by <= rb |a|

@@ -50,7 +50,9 @@ Kernels (``@njit``):
   |k| < 2^20; one rounding for the tail), |r| <= pi/4, then fdlibm's degree-13 sine and degree-14
   cosine kernels; absolute error below 2e-16 (tests/test_fastpow.py against long-double
   ``sinl``/``cosl``), libm's ``sin``/``cos`` beyond |x| = ``SINCOS_ARG_MAX`` (8.2e5 rad) and for
-  NaN or infinity. For a particle's rotation, (cos theta, sin theta) once per seed and step.
+  NaN or infinity. For the rotations of ``contact_batch``'s pairs (``solver.contact._pp_contact``);
+  the engine keeps libm's ``cos``/``sin`` for its per-seed rotation (no measured gain there, and
+  its runs keep their trajectories).
 - ``_as_int64(x)`` / ``_as_float64(i)``: bit casts between float64 and int64 (Numba intrinsics)
 - ``_fma(x, y, z) -> x*y + z`` with one rounding (Numba intrinsic)
 """

@@ -426,7 +426,6 @@ except Exception:  # noqa: BLE001
 EXT_CACHE = CACHE and HAVE_PP_CONTACT and HAVE_WALL_CONTACT
 
 from solver.broadphase import _arc_closest, _seg_closest  # noqa: E402
-from solver.fastpow import _sincos  # noqa: E402
 from solver.shapes import _support_local  # noqa: E402
 
 try:  # pragma: no cover
@@ -483,7 +482,8 @@ def _halfplane_cap(x, y, th, A, B, n1, n2, ox, oy, nx, ny, tol, max_iter):
     Returns (code, area [m^2], chord L [m], ax, ay, bx, by): code 0 apart, 1 ok, -1 no
     convergence; A, B the boundary crossings in CCW order of the particle's arc beyond the line.
     """
-    s, c = _sincos(th)
+    c = math.cos(th)
+    s = math.sin(th)
     ux = c * nx + s * ny  # n in the local frame
     uy = -s * nx + c * ny
     g0 = (x - ox) * nx + (y - oy) * ny

@@ -1,5 +1,5 @@
-"""``solver.fastpow._sincos`` (a particle's (sin theta, cos theta), once per seed and step in the
-engine and once per pair in ``contact_batch``) against independent references.
+"""``solver.fastpow._sincos`` (both particles' (sin theta, cos theta) of each ``contact_batch`` pair)
+against independent references.
 
 - long-double ``sinl`` / ``cosl`` (numpy ``longdouble``: a 64-bit mantissa on x86-64) over the
   angles a run meets (|theta| up to 1e4 rad), the whole fast domain (|x| <= ``SINCOS_ARG_MAX``),
