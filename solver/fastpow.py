@@ -47,9 +47,9 @@ Kernels (``@njit``):
   subnormal, infinite or NaN). For the ``n1 != n2`` support solve of ``solver.shapes``.
 - ``_sincos(x) -> (sin x, cos x)``: both from one argument reduction, x = k pi/2 + r by a
   two-part pi/2 (fdlibm's 33-bit head, so k pi/2_head and its difference with x are exact for
-  |k| < 2^20; one rounding for the tail), |r| <= pi/4, then fdlibm's degree-13 sine and degree-14
-  cosine kernels; absolute error below 2e-16 (tests/test_fastpow.py against long-double
-  ``sinl``/``cosl``), libm's ``sin``/``cos`` beyond |x| = ``SINCOS_ARG_MAX`` (8.2e5 rad) and for
+  |k| <= 2^19; one rounding for the tail), |r| <= pi/4, then fdlibm's degree-13 sine and degree-14
+  cosine kernels; absolute error below 2e-16 (tests/test_sincos.py against long-double
+  ``sinl``/``cosl`` and 40-digit series), libm's ``sin``/``cos`` beyond |x| = ``SINCOS_ARG_MAX`` (8.2e5 rad) and for
   NaN or infinity. For the rotations of ``contact_batch``'s pairs (``solver.contact._pp_contact``);
   the engine keeps libm's ``cos``/``sin`` for its per-seed rotation (no measured gain there, and
   its runs keep their trajectories).
