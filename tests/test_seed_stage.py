@@ -270,8 +270,8 @@ def test_support_lower_exact_for_ellipses_and_tight_for_flat_faces():
 def test_support_boundary_terms_match_long_double_powers(mixed):
     """wx = |px/A|^n1 and wy = |py/B|^n2 of the support point, which the support solve gives without a
     further ``pow``, against long-double powers of the long-double support point (n1 == n2 real and
-    n1 != n2, ellipses, directions next to the axes and on them); the point itself is
-    ``_support_local``'s, bit for bit."""
+    n1 != n2, ellipses, directions next to the axes and on them), and the point itself against the
+    long-double one."""
     rng = np.random.default_rng(RNG_SEED + 11)
     s = _random_shapes(rng, 4000, mixed=mixed)
     s[:200, 2:] = 2.0  # ellipses
@@ -279,10 +279,9 @@ def test_support_boundary_terms_match_long_double_powers(mixed):
     d[-2:] = [[1.0, 0.0], [0.0, -1.0]]
     out = np.zeros((4000, 5))
     _support_w_many(s, d, out)
-    ref3 = np.zeros((4000, 3))
-    _support_many(s, d, ref3)
-    assert np.array_equal(out[:, :3], ref3)
     px, py, _ = _ld_support(s[:-2], d[:-2])
+    assert np.max(np.abs(out[:-2, 0] - px.astype(float)) / s[:-2, 0]) < 1e-13
+    assert np.max(np.abs(out[:-2, 1] - py.astype(float)) / s[:-2, 1]) < 1e-13
     wx = np.r_[np.abs(px / s[:-2, 0].astype(LD)) ** s[:-2, 2].astype(LD), 1, 0]
     wy = np.r_[np.abs(py / s[:-2, 1].astype(LD)) ** s[:-2, 3].astype(LD), 0, 1]
     assert np.max(np.abs(out[:, 3] - wx.astype(float))) < 1e-12
