@@ -43,9 +43,12 @@ Methods (``METHODS``, ids in ``METHOD_IDS``):
   chart point. Every chart evaluation gives f, f' and the
   analytic f'' (``_cross_eval2``: the chart's second derivative and j's diagonal Hessian come from
   the same ``pow`` as f). From the seed each crossing is found by walking out (``_exit_root``): a
-  first step from the quadratic model of f, then Halley's method (Newton where Halley's denominator
-  is small) kept inside the [inside, outside] bracket, to ``|f| <= tol`` plus one free polish, or a
-  step below ``_ray_small`` (remaining error ~step³, ~step² after a Newton step); the world points
+  first step from the quadratic model of f (the second walk's from the cubic model, with f'''
+  estimated by the first walk, which takes the shorter side), then Halley's method (Newton where
+  Halley's denominator is small) kept inside the [inside, outside] bracket, to ``|f| <= tol`` plus
+  one free polish, or a step below ``_ray_small`` (remaining error ~step³, ~step² after a Newton
+  step), or a step whose predicted residual (the quadratic model's remainder plus f''' step³/6,
+  f''' from the last two points) is below ``EXIT_PRED_FRAC`` tol; the world points
   A, B are the last evaluated points moved along their second-order Taylor polynomial by that final
   step (no further chart evaluation). C and D: Halley's method along the bisector (``_ray_root``,
   safeguarded by a bracket; F' and F'' along the ray from the same ``pow`` as F), started from the
@@ -200,6 +203,9 @@ HALF_PI = 0.5 * math.pi
 SEED_ITERS = 24
 #: support points of i along j's inward normal tried before the descent (seed refinement)
 NORMAL_SEED_ITERS = 1
+#: a crossing walk also stops when the residual predicted after its next step is below this
+#: fraction of ``tol`` (``_exit_root``)
+EXIT_PRED_FRAC = 0.001
 #: two roots closer than this fraction of the smaller size are "the same root"
 SAME_ROOT = 1e-7
 
@@ -1037,6 +1043,13 @@ def _separates(ux, uy, xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj,
     return hi + hj < dn
 
 
+@njit(cache=CACHE, fastmath=FASTMATH, inline="always")
+def _third_derivative(t0, d0, t1, d1):
+    """The third derivative estimated from the second at two chart points, (d1 - d0) / (t1 - t0);
+    NaN when they coincide."""
+    return (d1 - d0) / (t1 - t0) if t1 != t0 else math.nan
+
+
 @njit(cache=CACHE, fastmath=FASTMATH)
 def _exit_root(t0, f0, df0, d2f0, direction, first, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
                xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter):
@@ -1047,13 +1060,19 @@ def _exit_root(t0, f0, df0, d2f0, direction, first, xi, yi, ci, si, Ai, Bi, n1i,
     doubling steps from 0.05), steps clamped to half a chart unit; once a point outside j is seen
     the root is kept in the bracket [last inside, first outside] and a step leaving it is replaced by
     bisection. Stops at |f| <= tol plus one free polish, or at a step below ``_ray_small`` in chart
-    units (then the remaining error is ~step³, or ~step² after a Newton step). Returns
-    (tau, ok, px, py, tx, ty, gx, gy, have_t): the world point of the root is the last evaluated
+    units (then the remaining error is ~step³, or ~step² after a Newton step), or at a step whose
+    predicted residual is below ``EXIT_PRED_FRAC`` tol: for Halley's step f a², a = f f''/(2 f'²)
+    (the remainder of the quadratic Taylor model at the step, to leading order), for Newton's
+    f'' step²/2, plus |f'''| step³/6 with f''' from the f'' of the last two points (at 1e-3 tol the
+    overlap errors of the bench pairs stay those of the step test alone: 3.2e-9 against 2.6e-9 at
+    most at tol 1e-10; 1e-2 tol gave 9e-9). Returns
+    (tau, ok, px, py, tx, ty, gx, gy, have_t, f3): the world point of the root is the last evaluated
     point moved along its second-order Taylor polynomial by the final (unevaluated) step instead of
     a further chart evaluation; (tx, ty) [m per chart unit] the world tangent d/dtau there (the
     same Taylor step) and (gx, gy) [1/m] j's world gradient at the last evaluated point, for the
     starts of C and D (``_bisector_starts``); have_t False when no point was evaluated here (then
-    they are 0).
+    they are 0); f3 an estimate of f''' between t0 and the root (``_third_derivative``; NaN when
+    no point was evaluated here), for the other walk's first step.
     """
     x = t0
     f = f0
@@ -1073,20 +1092,31 @@ def _exit_root(t0, f0, df0, d2f0, direction, first, xi, yi, ci, si, Ai, Bi, n1i,
     wddy = 0.0
     Gjx = 0.0
     Gjy = 0.0
+    xp = t0  # the point before x and its f'' (for the f''' of the predicted residual)
+    d2p = d2f0
     for it in range(max_iter + 40):
         if it == 0 and first > 0.0:
             xn = x + direction * first  # the caller's quadratic-model prediction
         elif direction * df > 0.0:
             st, cubic = _halley_step(f, df, d2)
             xn = x - st
-            if abs(st) <= (small_h if cubic else small_n) and (not have_hi or min(lo, hi) <= xn <= max(lo, hi)):
+            small = abs(st) <= (small_h if cubic else small_n)
+            if not small and have_pt and x != xp:
+                # the residual after the step, predicted: the quadratic model's remainder (f a² for
+                # Halley's step, a = f f''/(2 f'²); f'' st²/2 for Newton's) plus f''' st³/6, f'''
+                # from the last two f''
+                a2 = f * d2 / (2.0 * df * df)
+                r2 = abs(f * a2 * a2) if cubic else 0.5 * abs(d2) * st * st
+                pred = r2 + abs((d2 - d2p) / (x - xp)) * abs(st * st * st) / 6.0
+                small = pred <= EXIT_PRED_FRAC * tol
+            if small and (not have_hi or min(lo, hi) <= xn <= max(lo, hi)):
                 # converged: the remaining error is ~step³ (Halley) or ~step² (Newton), << tol
                 if have_pt:
                     return (xn, True, wx + (wdx + 0.5 * wddx * (-st)) * (-st),
                             wy + (wdy + 0.5 * wddy * (-st)) * (-st), wdx - wddx * st, wdy - wddy * st,
-                            Gjx, Gjy, True)
+                            Gjx, Gjy, True, _third_derivative(t0, d2f0, x, d2))
                 px, py = _chart_world(xn, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i)
-                return xn, True, px, py, 0.0, 0.0, 0.0, 0.0, False
+                return xn, True, px, py, 0.0, 0.0, 0.0, 0.0, False, math.nan
         else:
             xn = x + direction * step
             step = min(2.0 * step, 1.0)
@@ -1099,7 +1129,7 @@ def _exit_root(t0, f0, df0, d2f0, direction, first, xi, yi, ci, si, Ai, Bi, n1i,
             elif direction * (xn - x) <= 0.0:
                 xn = x + direction * step
             if direction * (xn - t0) >= 4.0:
-                return x, False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False
+                return x, False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False, math.nan
         fn, dfn, d2n, wx, wy, wdx, wdy, wddx, wddy, _, Gjx, Gjy = _cross_eval2g(
             xn, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j)
         have_pt = True
@@ -1110,8 +1140,9 @@ def _exit_root(t0, f0, df0, d2f0, direction, first, xi, yi, ci, si, Ai, Bi, n1i,
                 if abs(xp - xn) <= abs(hi - lo) or not have_hi:
                     d = xp - xn
                     return (xp, True, wx + (wdx + 0.5 * wddx * d) * d, wy + (wdy + 0.5 * wddy * d) * d,
-                            wdx + wddx * d, wdy + wddy * d, Gjx, Gjy, True)
-            return xn, True, wx, wy, wdx, wdy, Gjx, Gjy, True
+                            wdx + wddx * d, wdy + wddy * d, Gjx, Gjy, True,
+                            _third_derivative(t0, d2f0, xn, d2n))
+            return xn, True, wx, wy, wdx, wdy, Gjx, Gjy, True, _third_derivative(t0, d2f0, xn, d2n)
         if fn < 0.0:
             lo = xn
         else:
@@ -1119,12 +1150,29 @@ def _exit_root(t0, f0, df0, d2f0, direction, first, xi, yi, ci, si, Ai, Bi, n1i,
             have_hi = True
         if have_hi and abs(hi - lo) <= 1e-15 * (1.0 + abs(lo)):
             xm = 0.5 * (lo + hi)
-            return xm, True, wx + wdx * (xm - xn), wy + wdy * (xm - xn), wdx, wdy, Gjx, Gjy, True
+            return (xm, True, wx + wdx * (xm - xn), wy + wdy * (xm - xn), wdx, wdy, Gjx, Gjy, True,
+                    _third_derivative(t0, d2f0, xn, d2n))
+        xp = x
+        d2p = d2
         x = xn
         f = fn
         df = dfn
         d2 = d2n
-    return x, False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False
+    return x, False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False, math.nan
+
+
+@njit(cache=CACHE, fastmath=FASTMATH, inline="always")
+def _cubic_first(q, sigma, df0, c2, f3):
+    """A walk's first step q > 0 (direction sigma = +1/-1) from the quadratic model's root, moved by
+    one Newton step on the cubic model f0 + f' d + f'' d²/2 + f3 d³/6 (d = sigma q; its quadratic
+    part vanishes at q) when f3 is finite and the step stays within 50 % of q; else q itself."""
+    if not (q > 0.0) or not math.isfinite(f3):
+        return q
+    dp = sigma * df0 + c2 * q + sigma * 0.5 * f3 * q * q
+    if not (dp > 0.0):
+        return q
+    qn = q - sigma * (f3 * q * q * q / 6.0) / dp
+    return qn if 0.5 * q <= qn <= 1.5 * q else q
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
@@ -1134,7 +1182,9 @@ def _crossings_from_seed(t0, f0, df0, d2f0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1
 
     The first step on each side comes from the quadratic model f0 + f'·d + f''·d²/2 = 0, with the
     analytic f'' of the seed (d2f0; NaN: evaluated here). Near the deepest point f' ~ 0, and Newton
-    alone would overshoot the tiny arc of a shallow contact by orders of magnitude.
+    alone would overshoot the tiny arc of a shallow contact by orders of magnitude. The side with
+    the shorter step walks first; the other's step then comes from the cubic model with f'''
+    estimated by that walk (``_cubic_first``).
     Returns (ta, tb, ok, ax, ay, bx, by, tax, tay, gax, gay, tbx, tby, gbx, gby, have_t): the world
     points A, B [m], and at each i's world tangent d/dtau and j's world gradient (``_exit_root``;
     have_t False when either walk evaluated no point)."""
@@ -1148,17 +1198,28 @@ def _crossings_from_seed(t0, f0, df0, d2f0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1
         disc = math.sqrt(df0 * df0 - 2.0 * c2 * f0)
         first_b = (-df0 + disc) / c2
         first_a = (df0 + disc) / c2
-    ta, ok1, ax, ay, tax, tay, gax, gay, ha = _exit_root(
-        t0, f0, df0, c2, -1.0, first_a, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj,
-        n1j, n2j, tol, max_iter)
+    # the side with the shorter first step walks first; its walk's third derivative corrects the other
+    # (the quadratic model's error grows as the step cubed)
+    b_first = first_b < first_a
+    d1 = 1.0 if b_first else -1.0
+    t1, ok1, p1x, p1y, t1x, t1y, g1x, g1y, h1, f3 = _exit_root(
+        t0, f0, df0, c2, d1, first_b if b_first else first_a, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i,
+        xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter)
     if not ok1:
         return 0.0, 0.0, False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False
-    tb, ok2, bx, by, tbx, tby, gbx, gby, hb = _exit_root(
-        t0, f0, df0, c2, 1.0, first_b, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj,
+    first2 = _cubic_first(first_a if b_first else first_b, -d1, df0, c2, f3)
+    t2, ok2, p2x, p2y, t2x, t2y, g2x, g2y, h2, _ = _exit_root(
+        t0, f0, df0, c2, -d1, first2, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1i, k2i, xj, yj, cj, sj, Aj, Bj,
         n1j, n2j, tol, max_iter)
+    if b_first:
+        ta, ax, ay, tax, tay, gax, gay = t2, p2x, p2y, t2x, t2y, g2x, g2y
+        tb, bx, by, tbx, tby, gbx, gby = t1, p1x, p1y, t1x, t1y, g1x, g1y
+    else:
+        ta, ax, ay, tax, tay, gax, gay = t1, p1x, p1y, t1x, t1y, g1x, g1y
+        tb, bx, by, tbx, tby, gbx, gby = t2, p2x, p2y, t2x, t2y, g2x, g2y
     if not ok2 or not (ta < t0 < tb) or tb - ta >= 4.0:
         return 0.0, 0.0, False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False
-    return ta, tb, True, ax, ay, bx, by, tax, tay, gax, gay, tbx, tby, gbx, gby, ha and hb
+    return ta, tb, True, ax, ay, bx, by, tax, tay, gax, gay, tbx, tby, gbx, gby, h1 and h2
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)

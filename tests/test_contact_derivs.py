@@ -1,11 +1,14 @@
 """The second derivatives the narrow phase's Halley and Newton steps use, against central
 differences of the first derivatives, and the Halley ray solve against bisection: on random shapes
-with real exponents (n 1.3-25, n1 != n2), ellipses and discs."""
+with real exponents (n 1.3-25, n1 != n2), ellipses and discs; the crossing walks' cubic first step
+against the roots of cubics, and the cold crossings' residuals in long double."""
 
 import math
 
 import numpy as np
 
+from tests import naive
+from solver import contact
 from solver.contact import _cross_eval, _cross_eval2, _cross_eval_t, _kk, _ray_root
 from solver.shapes import _dir_derivs_inv, _grad_local
 
@@ -98,3 +101,70 @@ def test_halley_ray_root_against_bisection():
     # m outside (past the boundary): 0, as a tangency within the tolerance
     r, ok = _ray_root(3.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 2.0, 2.0, 0.0, 1e-12, 50)
     assert ok and r == 0.0
+
+
+def test_cubic_first_step_against_the_roots_of_cubics():
+    """``_cubic_first``: on f(d) = f0 + f' d + f'' d²/2 + f''' d³/6 with f0 < 0 (the seed inside j),
+    the quadratic model's root moved by its one cubic Newton step is far closer to the cubic's root
+    (bisection in long double) than the quadratic root itself, in both directions; a NaN f''' or a correction
+    beyond 50 % leaves the step as it was."""
+    rng = np.random.default_rng(17)
+    gained = 0
+    for _ in range(400):
+        f0 = -(10.0 ** rng.uniform(-6.0, -1.0))
+        df0 = rng.normal(0.0, 1.0)
+        c2 = 10.0 ** rng.uniform(-1.0, 1.0)
+        f3 = rng.normal(0.0, 1.0) * c2
+        for sigma in (1.0, -1.0):
+            disc = math.sqrt(df0 * df0 - 2.0 * c2 * f0)
+            q = (-sigma * df0 + disc) / c2  # the quadratic model's root along sigma
+            if abs(f3) * q > 0.1 * c2:
+                continue  # outside the regime the correction is for (a small third derivative)
+            ld = np.longdouble
+
+            def cubic(x):  # along sigma, x = |d|
+                return ld(f0) + ld(sigma * df0) * x + ld(c2) / 2 * x * x + ld(sigma * f3) / 6 * x ** 3
+
+            lo, hi = ld(0.5 * q), ld(1.5 * q)
+            if not (cubic(lo) < 0.0 < cubic(hi)):
+                continue
+            for _ in range(80):  # the cubic's root by bisection in long double
+                mid = (lo + hi) / 2
+                lo, hi = (mid, hi) if cubic(mid) < 0.0 else (lo, mid)
+            root = float((lo + hi) / 2)
+            qc = contact._cubic_first(q, sigma, df0, c2, f3)
+            floor = 1e-15 * (abs(df0) + disc) / c2  # q's own rounding (its formula cancels)
+            assert abs(qc - root) <= 0.2 * abs(q - root) + floor, (f0, df0, c2, f3, sigma)
+            gained += 1
+    assert gained > 200
+    assert contact._cubic_first(0.3, 1.0, 0.1, 1.0, math.nan) == 0.3
+    assert contact._cubic_first(0.3, 1.0, 0.1, 1.0, -8.0) == 0.3  # corrected to 1.2: beyond 50 %
+    assert contact._cubic_first(0.3, 1.0, 0.1, 1.0, -10.0) == 0.3  # no root of the model near q
+
+
+def test_cold_crossings_satisfy_both_implicit_functions_to_the_tolerance():
+    """The crossings A, B of the cold solve (``_intersection_core``) lie on both boundaries to
+    ``tol``: |F_i| and |F_j| at them, in long double, <= tol on random real-exponent pairs, both at
+    1e-10 and at 1e-6 (the walk stops on a predicted residual of ``EXIT_PRED_FRAC`` tol, on a small
+    step or at |f| <= tol with a polish; each must leave the crossing within tol)."""
+    rng = np.random.default_rng(19)
+    combos = [("mixed", "mixed"), ("super", "mixed"), ("super", "super"), ("ellipse", "super")]
+    pairs = naive.overlapping_pairs(rng, combos, 48, size=1e-3)
+    ld = np.longdouble
+
+    def F(px, py, pose, shape):
+        c, s = np.cos(ld(pose[2])), np.sin(ld(pose[2]))
+        dx, dy = ld(px) - ld(pose[0]), ld(py) - ld(pose[1])
+        lx, ly = c * dx + s * dy, -s * dx + c * dy
+        return abs(lx / ld(shape[0])) ** ld(shape[2]) + abs(ly / ld(shape[1])) ** ld(shape[3]) - 1
+
+    for tol in (1e-10, 1e-6):
+        worst = 0.0
+        for pi, si, pj, sj, _, _ in pairs:
+            r = contact._intersection_core(pi[0], pi[1], math.cos(pi[2]), math.sin(pi[2]), *si,
+                                           pj[0], pj[1], math.cos(pj[2]), math.sin(pj[2]), *sj, tol, 50,
+                                           math.nan)
+            assert r[0] == 1, (si, sj)
+            for px, py in ((r[8], r[9]), (r[10], r[11])):
+                worst = max(worst, float(abs(F(px, py, pi, si))), float(abs(F(px, py, pj, sj))))
+        assert worst <= tol, (tol, worst)
