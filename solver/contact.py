@@ -239,17 +239,29 @@ class _CodedResult(ContactResult):
 
 
 # ------------------------------------------------------------------------------------- chart parameter
+@njit(cache=CACHE, fastmath=FASTMATH, inline="always")
+def _chart_g_derivs(t, m, n, S, g, w, om):
+    """S g'(t) and S g''(t) of the chart's half-quadrant curve g(t) = (1 - t^m)^(1/n) at t > 0,
+    from g, w = t^m and om = 1 - w: g' = -(m/n) g w / (t (1 - w)) and
+    g'' = (g'/t) ((m - 1) + (1 - 1/n) m w / (1 - w)). ``_chart_g``, ``_chart_g2`` and the seed's
+    derivatives without an evaluation (``_seed_derivs``) all take them from here; w / (t (1 - w))
+    needs no g, so it divides while g's ``pow`` runs, and g is the last factor."""
+    q = w / (t * om)
+    d = (-S * (m / n)) * q * g
+    return d, d * ((m - 1.0) / t + (1.0 - 1.0 / n) * m * q)
+
+
 @njit(cache=CACHE, fastmath=FASTMATH)
 def _chart_g(t, m, n, S):
-    """The chart's half-quadrant curve g(t) = (1 - t^m)^(1/n) from one ``pow``, and S g'(t) with
-    g' = -(m/n) g w / (t (1 - w)), w = t^m (0 at t = 0): (g, S g', w, 1 - w). The two halves of
-    the quadrant swap the axes (m, n) and the scale S (A or B)."""
+    """The chart's half-quadrant curve g(t) = (1 - t^m)^(1/n) from one ``pow``, and S g'(t)
+    (``_chart_g_derivs``; 0 at t = 0): (g, S g', w, 1 - w), w = t^m. The two halves of the
+    quadrant swap the axes (m, n) and the scale S (A or B)."""
     w = _powabs(t, m)
     om = 1.0 - w
     g = math.sqrt(om) if n == 2.0 else _pow_pos(om, 1.0 / n)
     d = 0.0
-    if t > 0.0:  # w / (t (1 - w)) divides while g's pow runs: g is the last factor
-        d = (-S * (m / n)) * (w / (t * om)) * g
+    if t > 0.0:
+        d = _chart_g_derivs(t, m, n, S, g, w, om)[0]
     return g, d, w, om
 
 
@@ -312,9 +324,12 @@ def _chart_g2(t, m, n, S):
         iom = 1.0 / (1.0 - w)
         sg = S * g * iom
         return g, -sg * tm1, -sg * (m - 1.0) * tm2 * iom
-    g, d, w, om = _chart_g(t, m, n, S)
-    # d multiplies last (its pow is the long chain); w / (t (1 - w)) is _chart_g's quotient
-    dd = d * ((m - 1.0) / t + (1.0 - 1.0 / n) * m * (w / (t * om))) if t > 0.0 else 0.0
+    w = _powabs(t, m)
+    om = 1.0 - w
+    g = math.sqrt(om) if n == 2.0 else _pow_pos(om, 1.0 / n)
+    if not (t > 0.0):
+        return g, 0.0, 0.0
+    d, dd = _chart_g_derivs(t, m, n, S, g, w, om)
     return g, d, dd
 
 
@@ -704,13 +719,11 @@ def _seed_derivs(t, lx, ly, wx, wy, F, Gx, Gy, xi, yi, ci, si, Ai, Bi, n1i, n2i,
     if (r <= 0.5) != yhalf or not (ax > 0.0 and ay > 0.0 and wx > 0.0 and wy > 0.0):
         return 0.0, 0.0, 0.0, 0.0, False
     if yhalf:  # _chart_g2(ay, n2i, n1i, A_i): g = ax, w = wy, 1 - w = wx
-        d = -Ai * ax / wx * (n2i / n1i) * (wy / ay)
-        dd = d / ay * ((n2i - 1.0) + (1.0 - 1.0 / n1i) * n2i * wy / wx)
+        d, dd = _chart_g_derivs(ay, n2i, n1i, Ai, ax, wy, wx)
         c = 2.0 * k2i
         dlx, dly, ddlx, ddly = d * c, Bi * c, dd * c * c, 0.0
     else:  # _chart_g2(ax, n1i, n2i, B_i): g = ay, w = wx, 1 - w = wy
-        d = -Bi * ay / wy * (n1i / n2i) * (wx / ax)
-        dd = d / ax * ((n1i - 1.0) + (1.0 - 1.0 / n2i) * n1i * wx / wy)
+        d, dd = _chart_g_derivs(ax, n1i, n2i, Bi, ay, wx, wy)
         c = 2.0 * k1i
         dlx, dly, ddlx, ddly = -c * Ai, -c * d, 0.0, dd * c * c
     if q == 1:  # the quadrant signs of _chart2
