@@ -6,11 +6,16 @@
                       precision_cv_mean, gbt6973 cv_qualified, flow cv, seeds-per-cell shares),
                       xr_m, n_events, checks (pass/fail against the standard), jammed (seeds
                       taken out pinched between parts, run.json "jams"; None if not recorded)
-    comparison_hist.png, comparison_indices.png
+                      with `groups` (replicates of one design, e.g. a sweep's `seeds`), also
+                      "variants": per group its runs, seeds counted, jammed, and per index the
+                      replicates' values, mean, sample standard deviation (n - 1; None for one
+                      run), min and max
+    comparison_hist.png, comparison_indices.png (with groups: the means with +-1 SD bars and
+                      each replicate as a dot)
     comparison.html   self-contained (base64 images, inline CSS)
 Statistics are recomputed from each run's events and run.json's report settings (nothing is
 written into the run directories). A run that cannot be read is listed with its error and does
-not stop the others.
+not stop the others (nor enter its group's figures).
 """
 
 from __future__ import annotations
@@ -25,7 +30,7 @@ from reports.plots import new_figure, save_figure
 from reports.run_io import open_run, write_json_atomic
 from reports.stats import compute_stats, report_settings
 
-__all__ = ["write_comparison", "collect", "INDEX_KEYS"]
+__all__ = ["write_comparison", "collect", "aggregate", "INDEX_KEYS", "GROUP_KEYS"]
 
 # Plot titles stay ASCII/Latin: matplotlib's bundled fonts have no CJK glyphs (the HTML table
 # carries the Chinese names).
@@ -34,6 +39,16 @@ INDEX_KEYS = (
     ("multiples_index", "multiples index [%]"),
     ("miss_index", "miss index [%]"),
     ("precision", "precision s2/Xr [%]"),
+)
+
+
+#: indices summarised over a group's replicates (``aggregate``): comparison.json key -> HTML title
+GROUP_KEYS = (
+    ("quality_of_feed_index", "QFI [%]"),
+    ("multiples_index", "multiples [%]"),
+    ("miss_index", "miss [%]"),
+    ("precision", "precision [%]"),
+    ("cv_qualified", "CV qualified [%]"),
 )
 
 
@@ -109,6 +124,43 @@ def _summary_row(row: dict) -> dict:
     return out
 
 
+def aggregate(summary: list[dict], groups) -> list[dict]:
+    """Per group (in order of first appearance) of the comparison rows ``summary`` (``_summary_row``,
+    one group name per row): its labels, runs, usable runs (statistics computed), seeds counted
+    and jammed over them (jammed None when no run logged jams), and for each of ``GROUP_KEYS``
+    {"values", "n", "mean", "sd", "min", "max"} over the usable runs' values that exist (sd: the
+    sample standard deviation, n - 1; None below two values; the others None without values)."""
+    if len(groups) != len(summary):
+        raise ReportError(f"comparison: {len(groups)} groups for {len(summary)} runs")
+    order: list = []
+    members: dict = {}
+    for row, g in zip(summary, groups):
+        if g not in members:
+            order.append(g)
+            members[g] = []
+        members[g].append(row)
+    out = []
+    for g in order:
+        rows = members[g]
+        ok = [r for r in rows if not r.get("error") and "quality_of_feed_index" in r]
+        jams = [r["jammed"] for r in ok if r.get("jammed") is not None]
+        entry = {"label": g, "runs": [r["label"] for r in rows], "n_runs": len(rows),
+                 "n_usable": len(ok), "n_events": sum(r["n_events"] for r in ok),
+                 "jammed": sum(jams) if jams else None, "indices": {}}
+        for key, _ in GROUP_KEYS:
+            vals = [float(r[key]) for r in ok if r.get(key) is not None]
+            arr = np.asarray(vals)
+            entry["indices"][key] = {
+                "values": vals, "n": len(vals),
+                "mean": float(arr.mean()) if vals else None,
+                "sd": float(arr.std(ddof=1)) if len(vals) >= 2 else None,
+                "min": float(arr.min()) if vals else None,
+                "max": float(arr.max()) if vals else None,
+            }
+        out.append(entry)
+    return out
+
+
 def _plot_hist(rows, path) -> Path:
     fig = new_figure(7.0, 4.0)
     ax = fig.add_subplot(1, 1, 1)
@@ -132,32 +184,51 @@ def _plot_hist(rows, path) -> Path:
     return save_figure(fig, path)
 
 
-def _plot_indices(rows, path) -> Path:
+def _index_bars(labels, bars, path, title_note="") -> Path:
+    """Four panels (``INDEX_KEYS``) of one bar per label: ``bars[key]`` = [(value or None, sd or
+    None, dots)] per label; an error bar where sd is given, each of ``dots`` drawn as a dot."""
     fig = new_figure(9.0, 6.0)
-    labels = [r["label"] for r in rows]
-    x = np.arange(len(rows))
+    x = np.arange(len(labels))
     for k, (key, title) in enumerate(INDEX_KEYS):
         ax = fig.add_subplot(2, 2, k + 1)
-        vals = [(r["stats"] or {}).get(key) for r in rows]
-        ax.bar(x, [v if v is not None else 0.0 for v in vals],
-               color=["#1f77b4" if v is not None else "#cccccc" for v in vals])
-        for xi, v in zip(x, vals):
-            ax.text(xi, v or 0.0, "—" if v is None else f"{v:.1f}", ha="center", va="bottom",
-                    fontsize=7)
-        ax.set_title(title, fontsize=9)
+        vals = [b[0] for b in bars[key]]
+        sds = [b[1] or 0.0 for b in bars[key]]
+        ax.bar(x, [v if v is not None else 0.0 for v in vals], yerr=sds if any(sds) else None,
+               capsize=3, color=["#1f77b4" if v is not None else "#cccccc" for v in vals])
+        for xi, (v, sd, dots) in zip(x, bars[key]):
+            if dots:
+                ax.plot([xi + 0.15] * len(dots), dots, ".", color="#d62728", ms=5)
+            top = max([(v or 0.0) + (sd or 0.0)] + list(dots))
+            ax.text(xi, top, "—" if v is None else f"{v:.1f}", ha="center", va="bottom", fontsize=7)
+        ax.set_title(title + title_note, fontsize=9)
         ax.set_xticks(x)
         ax.set_xticklabels(labels, rotation=30, ha="right", fontsize=7)
     fig.tight_layout()
     return save_figure(fig, path)
 
 
-def write_comparison(run_dirs, out_dir, *, labels=None, standard: str | None = None) -> Path:
+def _plot_indices(rows, path) -> Path:
+    """One bar per run."""
+    bars = {key: [((r["stats"] or {}).get(key), None, []) for r in rows] for key, _ in INDEX_KEYS}
+    return _index_bars([r["label"] for r in rows], bars, path)
+
+
+def _plot_group_indices(variants, path) -> Path:
+    """The groups' means with +-1 SD bars, each replicate's value as a dot."""
+    bars = {key: [(v["indices"][key]["mean"], v["indices"][key]["sd"], v["indices"][key]["values"])
+                  for v in variants] for key, _ in INDEX_KEYS}
+    return _index_bars([v["label"] for v in variants], bars, path, " (mean, ±1 SD, runs)")
+
+
+def write_comparison(run_dirs, out_dir, *, labels=None, standard: str | None = None,
+                     groups=None) -> Path:
     """Compare runs side by side (see the module docstring).
 
     Args:
         run_dirs: sequence of run-directory paths; out_dir: where the comparison goes.
         labels: one label per run (default run.json's label/variant, else the directory name).
         standard: threshold table for every run (default each run's report.standard).
+        groups: one group name per run (replicates of one design share it), or None.
     Returns:
         the path of comparison.html.
     """
@@ -168,9 +239,16 @@ def write_comparison(run_dirs, out_dir, *, labels=None, standard: str | None = N
     out.mkdir(parents=True, exist_ok=True)
     rows = collect(run_dirs, labels, standard)
     summary = [_summary_row(r) for r in rows]
-    write_json_atomic(out / "comparison.json", {"runs": summary})
+    variants = aggregate(summary, list(groups)) if groups is not None else None
+    data = {"runs": summary}
+    if variants is not None:
+        data["variants"] = variants
+    write_json_atomic(out / "comparison.json", data)
     hist = _plot_hist(rows, out / "comparison_hist.png")
-    bars = _plot_indices(rows, out / "comparison_indices.png")
+    if variants is not None:
+        bars = _plot_group_indices(variants, out / "comparison_indices.png")
+    else:
+        bars = _plot_indices(rows, out / "comparison_indices.png")
 
     head = ("<tr><th>run</th><th>status</th><th>seeds</th><th>Xr [cm]</th><th>QFI [%]</th>"
             "<th>multiples [%]</th><th>miss [%]</th><th>precision [%]</th>"
@@ -203,7 +281,8 @@ def write_comparison(run_dirs, out_dir, *, labels=None, standard: str | None = N
         )
     html = (
         "<h1>seedsim comparison</h1>"
-        f'<section id="table"><h2>Indices</h2><table>{head}{"".join(body)}</table>'
+        + (_variants_html(variants) if variants is not None else "")
+        + f'<section id="table"><h2>Indices</h2><table>{head}{"".join(body)}</table>'
         '<p class="note">Green / red: within / outside the standard\'s limit for that run\'s Xr. '
         "Classes relative to Xr: multiple ≤ 0.5 Xr, miss &gt; 1.5 Xr.</p></section>"
         f'<section id="histograms"><h2>Spacing distributions</h2>'
@@ -214,3 +293,27 @@ def write_comparison(run_dirs, out_dir, *, labels=None, standard: str | None = N
     path = out / "comparison.html"
     path.write_text(page("seedsim comparison", html), encoding="utf-8")
     return path
+
+
+def _variants_html(variants) -> str:
+    """The groups' table: mean +- SD [min-max] of each index over the replicates."""
+    head = ("<tr><th>variant</th><th>runs</th><th>seeds counted</th>"
+            + "".join(f"<th>{esc(t)}</th>" for _, t in GROUP_KEYS) + "<th>jammed</th></tr>")
+
+    def cell(s):
+        if s["mean"] is None:
+            return '<td class="num">—</td>'
+        sd = "" if s["sd"] is None else f" ± {fmt(s['sd'])}"
+        rng = "" if s["n"] < 2 else f" [{fmt(s['min'])}–{fmt(s['max'])}]"
+        return f'<td class="num">{fmt(s["mean"])}{sd}{rng}</td>'
+
+    body = "".join(
+        f"<tr><td>{esc(v['label'])}</td><td class=\"num\">{v['n_usable']}/{v['n_runs']}</td>"
+        f"<td class=\"num\">{v['n_events']}</td>"
+        + "".join(cell(v["indices"][k]) for k, _ in GROUP_KEYS)
+        + f"<td class=\"num\">{fmt(v['jammed'])}</td></tr>"
+        for v in variants)
+    return (f'<section id="variants"><h2>Variants over their replicates</h2><table>{head}{body}</table>'
+            '<p class="note">Mean ± sample standard deviation [min–max] over each variant\'s runs '
+            "(one per seed); a run of a few seconds counts 10–20 seeds, so single runs differ by "
+            "a seed or two. Every run is in the table below.</p></section>")

@@ -5,6 +5,7 @@ A sweep file (TOML) names a base scene and its variants::
     [sweep]
     base = "inner_cell_soybean.toml"      # relative to the sweep file
     name = "rpm"                           # optional; the sweep directory's default name
+    seeds = [1, 2, 3]                      # optional: every variant once per run.seed (replicates)
 
     [sweep.grid]                           # optional: the cartesian product of these values
     "parts.wheel.motion.rpm" = [20.0, 30.0, 40.0]
@@ -16,6 +17,12 @@ A sweep file (TOML) names a base scene and its variants::
 
 `drawing.generator` names a generator of `samples.generate` (`make_<generator>`); the variant's
 drawing is generated into its own directory and replaces `[drawing] file`.
+
+`seeds` runs every variant once per value of `run.seed` (the seed of the feeds' random positions,
+sizes and orientations), as `<variant>.seed<k>`: one run of a few seconds counts 10-20 seeds, and
+its indices move by a seed or two with any rounding-level change, so a comparison of designs
+needs replicates. The comparison then gives each variant's mean and spread over its replicates
+(``reports.compare``). A variant may not set `run.seed` itself when `seeds` is given.
 
 Variants run on local processes (one Numba thread each) by default, or on a Dask cluster with
 `scheduler="tcp://host:8786"` (the run directories must then be on a file system the workers share).
@@ -37,7 +44,7 @@ from pathlib import Path
 __all__ = ["SweepError", "Variant", "VariantResult", "SweepSummary", "load_sweep", "run_sweep",
            "run_variant"]
 
-_SWEEP_KEYS = {"base", "name", "grid", "workers"}
+_SWEEP_KEYS = {"base", "name", "grid", "workers", "seeds"}
 _VARIANT_KEYS = {"name", "set", "drawing"}
 
 
@@ -47,10 +54,15 @@ class SweepError(ValueError):
 
 @dataclass(frozen=True)
 class Variant:
+    """One run of a sweep: its name (the run directory's), scene overrides, an optional drawing
+    generator with its parameters, and ``group``: the design variant a replicate belongs to (its
+    name without ``.seed<k>``; None without ``seeds``)."""
+
     name: str
     overrides: dict = field(default_factory=dict)
     generator: str | None = None
     generator_params: dict = field(default_factory=dict)
+    group: str | None = None
 
 
 @dataclass
@@ -138,11 +150,33 @@ def load_sweep(path) -> tuple[Path, str, list[Variant], int | None]:
                                 generator_params=params))
     if not variants:
         raise SweepError(f"{path}: no variants: give [sweep.grid] or [[variants]]")
+    if "seeds" in sw:
+        variants = _replicates(path, sw["seeds"], variants)
     names = [v.name for v in variants]
     dup = {n for n in names if names.count(n) > 1}
     if dup:
         raise SweepError(f"{path}: variants: duplicate name {sorted(dup)[0]!r}")
     return base, name, variants, workers
+
+
+def _replicates(path: Path, seeds, variants: list[Variant]) -> list[Variant]:
+    """Each variant once per run.seed of ``seeds`` (``<name>.seed<k>``, group = the name)."""
+    if (not isinstance(seeds, list) or not seeds
+            or not all(isinstance(k, int) and not isinstance(k, bool) and k >= 0 for k in seeds)):
+        raise SweepError(f"{path}: sweep.seeds: expected a non-empty list of run seeds "
+                         f"(integers >= 0), got {seeds!r}")
+    if len(set(seeds)) != len(seeds):
+        raise SweepError(f"{path}: sweep.seeds: {seeds!r} repeats a seed; replicates need distinct seeds")
+    out = []
+    for v in variants:
+        if "run.seed" in v.overrides:
+            raise SweepError(f"{path}: variant {v.name!r} sets run.seed, which sweep.seeds sets for "
+                             "every variant; remove one of them")
+        for k in seeds:
+            out.append(Variant(name=f"{v.name}.seed{k}", overrides={**v.overrides, "run.seed": k},
+                               generator=v.generator, generator_params=v.generator_params,
+                               group=v.name))
+    return out
 
 
 def _generator(name: str, where: str = "drawing.generator"):
@@ -237,9 +271,12 @@ def run_sweep(sweep_file, *, out=None, workers=None, scheduler=None, max_steps=N
     (sweep_dir / "sweep_results.json").write_text(
         json.dumps([r.__dict__ for r in results], indent=2))
     comparison = None
-    done = [Path(r.run_dir) for r in results if r.status == "finished"]
-    if done:
+    finished = [r for r in results if r.status == "finished"]
+    if finished:
         from reports.compare import write_comparison
 
-        comparison = Path(write_comparison(done, sweep_dir / "comparison"))
+        group = {v.name: v.group for v in variants}
+        groups = [group[r.name] for r in finished] if any(group.values()) else None
+        comparison = Path(write_comparison([Path(r.run_dir) for r in finished], sweep_dir / "comparison",
+                                           labels=[r.name for r in finished], groups=groups))
     return SweepSummary(sweep_dir=sweep_dir, variants=results, comparison=comparison)

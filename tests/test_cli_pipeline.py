@@ -294,3 +294,45 @@ def test_sweep_on_a_dask_cluster(tmp_path):
     results = {v["name"]: v for v in json.loads((out / "sweep_results.json").read_text())}
     assert results["bad"]["status"] == "failed"
     assert sum(v["status"] == "finished" for v in results.values()) == 2, r.stdout + r.stderr
+
+
+def test_sweep_seeds_run_replicates_and_compare_them_by_variant(tmp_path):
+    scene = tiny_scene(tmp_path, count=8, duration=0.01)
+    sw = tmp_path / "rep.sweep.toml"
+    sw.write_text(f"""
+[sweep]
+base = "{scene.name}"
+seeds = [3, 5]
+
+[sweep.grid]
+"parts.wheel.motion.rpm" = [20.0, 40.0]
+""")
+    out = tmp_path / "rep"
+    r = seedsim("sweep", sw, "-o", out, "-j", 2, "--no-report")
+    assert r.returncode == 0, r.stdout + r.stderr
+    results = json.loads((out / "sweep_results.json").read_text())
+    names = [v["name"] for v in results]
+    assert names == ["rpm=20.0.seed3", "rpm=20.0.seed5", "rpm=40.0.seed3", "rpm=40.0.seed5"]
+    assert all(v["status"] == "finished" for v in results)
+    for name in names:  # each replicate ran with its own feed seed
+        assert json.loads((out / name / "run.json").read_text())["seed"] == int(name[-1])
+    cmp = json.loads((out / "comparison" / "comparison.json").read_text())
+    assert [v["label"] for v in cmp["variants"]] == ["rpm=20.0", "rpm=40.0"]
+    assert all(v["runs"] == [f"{v['label']}.seed3", f"{v['label']}.seed5"] for v in cmp["variants"])
+    assert 'id="variants"' in (out / "comparison" / "comparison.html").read_text(encoding="utf-8")
+
+
+@pytest.mark.parametrize("line, message", [
+    ("seeds = []", "sweep.seeds: expected a non-empty list"),
+    ("seeds = [1, 1]", "repeats a seed"),
+    ("seeds = [1.5]", "sweep.seeds: expected a non-empty list"),
+    ("seeds = [1, 2]\n[[variants]]\nname = \"s\"\nset = { \"run.seed\" = 4 }", "sets run.seed"),
+])
+def test_sweep_seeds_errors_name_the_key(tmp_path, line, message):
+    scene = tiny_scene(tmp_path, count=8, duration=0.01)
+    sw = tmp_path / "bad.sweep.toml"
+    sw.write_text(f'[sweep]\nbase = "{scene.name}"\n{line}\n\n[[variants]]\nname = "v"\n')
+    r = seedsim("sweep", sw, "-o", tmp_path / "o", "--no-report")
+    assert r.returncode == 2, r.stdout + r.stderr
+    err = r.stderr.strip().splitlines()
+    assert len(err) == 1 and message in err[0] and "bad.sweep.toml" in err[0], r.stderr

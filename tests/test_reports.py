@@ -2,6 +2,7 @@
 
 import base64
 import json
+import math
 import re
 
 import imageio.v3 as iio3
@@ -169,3 +170,39 @@ def test_report_lists_jammed_seeds(tmp_path):
     assert stats["jammed"]["count"] == 1
     clean = _event_run(tmp_path / "clean", [1, 1, 1, 1])
     assert 'id="jams"' not in write_report(clean, formats=[], size=(160, 120)).read_text(encoding="utf-8")
+
+
+def test_comparison_of_replicates_by_group(tmp_path):
+    """Replicates of two designs: per group the indices' mean, sample SD, min and max over its
+    runs, by hand: QFI of (100, 70) -> mean 85, SD sqrt((15² + 15²) / 1) = 21.21; a group of one
+    run has no SD; an unreadable replicate is listed but enters no figure."""
+    a1 = _event_run(tmp_path / "a1", [1.0] * 10)                                  # QFI 100
+    a2 = _event_run(tmp_path / "a2", [1, 0.3, 0.7, 2, 1, 1, 1, 1, 3, 1])          # QFI 70, mult 10
+    b1 = _event_run(tmp_path / "b1", [1, 1, 1, 1, 2, 1, 1, 1, 1, 1])              # QFI 90, miss 10
+    (tmp_path / "b2").mkdir()                                                     # unreadable
+    path = write_comparison([a1, a2, b1, tmp_path / "b2"], tmp_path / "cmp",
+                            labels=["a.seed1", "a.seed2", "b.seed1", "b.seed2"],
+                            groups=["a", "a", "b", "b"])
+    data = json.loads((tmp_path / "cmp" / "comparison.json").read_text())
+    assert [r["label"] for r in data["runs"]] == ["a.seed1", "a.seed2", "b.seed1", "b.seed2"]
+    va, vb = data["variants"]
+    assert (va["label"], va["n_runs"], va["n_usable"], va["n_events"]) == ("a", 2, 2, 22)
+    q = va["indices"]["quality_of_feed_index"]
+    assert q["values"] == pytest.approx([100.0, 70.0]) and q["n"] == 2
+    assert q["mean"] == pytest.approx(85.0) and q["sd"] == pytest.approx(math.sqrt(450.0))
+    assert (q["min"], q["max"]) == pytest.approx((70.0, 100.0))
+    m = va["indices"]["multiples_index"]
+    assert m["mean"] == pytest.approx(5.0) and m["sd"] == pytest.approx(math.sqrt(50.0))
+    assert (vb["n_runs"], vb["n_usable"], vb["n_events"]) == (2, 1, 11)
+    qb = vb["indices"]["quality_of_feed_index"]
+    assert qb["mean"] == pytest.approx(90.0) and qb["sd"] is None and qb["n"] == 1
+    assert vb["indices"]["miss_index"]["mean"] == pytest.approx(10.0)
+    html = path.read_text(encoding="utf-8")
+    _assert_self_contained(html)
+    assert 'id="variants"' in html and "85.00 ± 21.21 [70.00–100.00]" in html
+    assert len(re.findall(r'src="data:image/png;base64,', html)) == 2
+    # without groups: no variants table, as before
+    write_comparison([a1, a2], tmp_path / "cmp2")
+    assert "variants" not in json.loads((tmp_path / "cmp2" / "comparison.json").read_text())
+    with pytest.raises(ReportError, match="3 groups for 2 runs"):
+        write_comparison([a1, a2], tmp_path / "cmp3", groups=["a", "a", "b"])
