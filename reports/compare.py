@@ -7,9 +7,9 @@
                       xr_m, n_events, checks (pass/fail against the standard), jammed (seeds
                       taken out pinched between parts, run.json "jams"; None if not recorded)
                       with `groups` (replicates of one design, e.g. a sweep's `seeds`), also
-                      "variants": per group its runs, seeds counted, jammed, and per index the
-                      replicates' values, mean, sample standard deviation (n - 1; None for one
-                      run), min and max
+                      "variants": per group its runs, the seeds counted per run, jammed, and per
+                      index the values, mean, sample standard deviation (n - 1; None for one
+                      run), min and max over the runs with meaningful statistics (`aggregate`)
     comparison_hist.png, comparison_indices.png (with groups: the means with +-1 SD bars and
                       each replicate as a dot)
     comparison.html   self-contained (base64 images, inline CSS)
@@ -126,10 +126,14 @@ def _summary_row(row: dict) -> dict:
 
 def aggregate(summary: list[dict], groups) -> list[dict]:
     """Per group (in order of first appearance) of the comparison rows ``summary`` (``_summary_row``,
-    one group name per row): its labels, runs, usable runs (statistics computed), seeds counted
-    and jammed over them (jammed None when no run logged jams), and for each of ``GROUP_KEYS``
-    {"values", "n", "mean", "sd", "min", "max"} over the usable runs' values that exist (sd: the
-    sample standard deviation, n - 1; None below two values; the others None without values)."""
+    one group name per row): its labels; ``n_runs``; ``n_usable``, the runs whose statistics were
+    computed; ``n_meaningful``, those of them with statistics status "ok" (at least 3 seeds
+    counted); ``n_events``, the seeds counted over the usable runs, and ``events_per_run``, their
+    spread per usable run (a run that stopped sowing, e.g. a hopper that bridged, shows here);
+    ``jammed`` over the usable runs (None when no run logged jams); and for each of
+    ``GROUP_KEYS`` the spread over the meaningful runs' values. A spread is {"values", "n",
+    "mean", "sd", "min", "max"}: sd the sample standard deviation (n - 1), None below two values;
+    the others None without values."""
     if len(groups) != len(summary):
         raise ReportError(f"comparison: {len(groups)} groups for {len(summary)} runs")
     order: list = []
@@ -143,22 +147,27 @@ def aggregate(summary: list[dict], groups) -> list[dict]:
     for g in order:
         rows = members[g]
         ok = [r for r in rows if not r.get("error") and "quality_of_feed_index" in r]
+        good = [r for r in ok if r.get("stats_status") == "ok"]
         jams = [r["jammed"] for r in ok if r.get("jammed") is not None]
-        entry = {"label": g, "runs": [r["label"] for r in rows], "n_runs": len(rows),
-                 "n_usable": len(ok), "n_events": sum(r["n_events"] for r in ok),
-                 "jammed": sum(jams) if jams else None, "indices": {}}
-        for key, _ in GROUP_KEYS:
-            vals = [float(r[key]) for r in ok if r.get(key) is not None]
-            arr = np.asarray(vals)
-            entry["indices"][key] = {
-                "values": vals, "n": len(vals),
-                "mean": float(arr.mean()) if vals else None,
-                "sd": float(arr.std(ddof=1)) if len(vals) >= 2 else None,
-                "min": float(arr.min()) if vals else None,
-                "max": float(arr.max()) if vals else None,
-            }
-        out.append(entry)
+        out.append({
+            "label": g, "runs": [r["label"] for r in rows], "n_runs": len(rows),
+            "n_usable": len(ok), "n_meaningful": len(good), "n_events": sum(r["n_events"] for r in ok),
+            "events_per_run": _spread([r["n_events"] for r in ok]),
+            "jammed": sum(jams) if jams else None,
+            "indices": {key: _spread([r[key] for r in good if r.get(key) is not None])
+                        for key, _ in GROUP_KEYS},
+        })
     return out
+
+
+def _spread(values) -> dict:
+    vals = [float(v) for v in values]
+    arr = np.asarray(vals)
+    return {"values": vals, "n": len(vals),
+            "mean": float(arr.mean()) if vals else None,
+            "sd": float(arr.std(ddof=1)) if len(vals) >= 2 else None,
+            "min": float(arr.min()) if vals else None,
+            "max": float(arr.max()) if vals else None}
 
 
 def _plot_hist(rows, path) -> Path:
@@ -297,23 +306,25 @@ def write_comparison(run_dirs, out_dir, *, labels=None, standard: str | None = N
 
 def _variants_html(variants) -> str:
     """The groups' table: mean +- SD [min-max] of each index over the replicates."""
-    head = ("<tr><th>variant</th><th>runs</th><th>seeds counted</th>"
+    head = ("<tr><th>variant</th><th>runs with statistics</th><th>seeds counted per run</th>"
             + "".join(f"<th>{esc(t)}</th>" for _, t in GROUP_KEYS) + "<th>jammed</th></tr>")
 
-    def cell(s):
+    def cell(s, digits=2):
         if s["mean"] is None:
             return '<td class="num">—</td>'
-        sd = "" if s["sd"] is None else f" ± {fmt(s['sd'])}"
-        rng = "" if s["n"] < 2 else f" [{fmt(s['min'])}–{fmt(s['max'])}]"
-        return f'<td class="num">{fmt(s["mean"])}{sd}{rng}</td>'
+        sd = "" if s["sd"] is None else f" ± {fmt(s['sd'], digits)}"
+        rng = "" if s["n"] < 2 else f" [{fmt(s['min'], digits)}–{fmt(s['max'], digits)}]"
+        return f'<td class="num">{fmt(s["mean"], digits)}{sd}{rng}</td>'
 
     body = "".join(
-        f"<tr><td>{esc(v['label'])}</td><td class=\"num\">{v['n_usable']}/{v['n_runs']}</td>"
-        f"<td class=\"num\">{v['n_events']}</td>"
+        f"<tr><td>{esc(v['label'])}</td><td class=\"num\">{v['n_meaningful']} of {v['n_runs']}</td>"
+        + cell(v["events_per_run"], 1)
         + "".join(cell(v["indices"][k]) for k, _ in GROUP_KEYS)
         + f"<td class=\"num\">{fmt(v['jammed'])}</td></tr>"
         for v in variants)
     return (f'<section id="variants"><h2>Variants over their replicates</h2><table>{head}{body}</table>'
             '<p class="note">Mean ± sample standard deviation [min–max] over each variant\'s runs '
             "(one per seed); a run of a few seconds counts 10–20 seeds, so single runs differ by "
-            "a seed or two. Every run is in the table below.</p></section>")
+            "a seed or two. A run that counted fewer than 3 seeds (a hopper that bridged, a jam) "
+            "enters the seeds per run but not the indices. Every run is in the table below.</p>"
+            "</section>")

@@ -175,31 +175,36 @@ def test_report_lists_jammed_seeds(tmp_path):
 def test_comparison_of_replicates_by_group(tmp_path):
     """Replicates of two designs: per group the indices' mean, sample SD, min and max over its
     runs, by hand: QFI of (100, 70) -> mean 85, SD sqrt((15² + 15²) / 1) = 21.21; a group of one
-    run has no SD; an unreadable replicate is listed but enters no figure."""
+    meaningful run has no SD; an unreadable replicate is listed but enters no figure, and one
+    that counted 2 seeds enters the seeds per run only."""
     a1 = _event_run(tmp_path / "a1", [1.0] * 10)                                  # QFI 100
     a2 = _event_run(tmp_path / "a2", [1, 0.3, 0.7, 2, 1, 1, 1, 1, 3, 1])          # QFI 70, mult 10
     b1 = _event_run(tmp_path / "b1", [1, 1, 1, 1, 2, 1, 1, 1, 1, 1])              # QFI 90, miss 10
     (tmp_path / "b2").mkdir()                                                     # unreadable
-    path = write_comparison([a1, a2, b1, tmp_path / "b2"], tmp_path / "cmp",
-                            labels=["a.seed1", "a.seed2", "b.seed1", "b.seed2"],
-                            groups=["a", "a", "b", "b"])
+    b3 = _event_run(tmp_path / "b3", [1.0])                  # 2 seeds: a stalled run, no indices
+    path = write_comparison([a1, a2, b1, tmp_path / "b2", b3], tmp_path / "cmp",
+                            labels=["a.seed1", "a.seed2", "b.seed1", "b.seed2", "b.seed3"],
+                            groups=["a", "a", "b", "b", "b"])
     data = json.loads((tmp_path / "cmp" / "comparison.json").read_text())
-    assert [r["label"] for r in data["runs"]] == ["a.seed1", "a.seed2", "b.seed1", "b.seed2"]
+    assert [r["label"] for r in data["runs"]] == ["a.seed1", "a.seed2", "b.seed1", "b.seed2", "b.seed3"]
     va, vb = data["variants"]
-    assert (va["label"], va["n_runs"], va["n_usable"], va["n_events"]) == ("a", 2, 2, 22)
+    assert (va["label"], va["n_runs"], va["n_usable"], va["n_meaningful"], va["n_events"]) == ("a", 2, 2, 2, 22)
     q = va["indices"]["quality_of_feed_index"]
     assert q["values"] == pytest.approx([100.0, 70.0]) and q["n"] == 2
     assert q["mean"] == pytest.approx(85.0) and q["sd"] == pytest.approx(math.sqrt(450.0))
     assert (q["min"], q["max"]) == pytest.approx((70.0, 100.0))
     m = va["indices"]["multiples_index"]
     assert m["mean"] == pytest.approx(5.0) and m["sd"] == pytest.approx(math.sqrt(50.0))
-    assert (vb["n_runs"], vb["n_usable"], vb["n_events"]) == (2, 1, 11)
-    qb = vb["indices"]["quality_of_feed_index"]
+    assert (vb["n_runs"], vb["n_usable"], vb["n_meaningful"], vb["n_events"]) == (3, 2, 1, 13)
+    e = vb["events_per_run"]  # 11 and 2 seeds: mean 6.5, SD sqrt(2 * 4.5²) = 6.36
+    assert e["values"] == [11.0, 2.0] and e["sd"] == pytest.approx(math.sqrt(40.5))
+    qb = vb["indices"]["quality_of_feed_index"]  # b1 only: b3's 1 spacing is no statistic
     assert qb["mean"] == pytest.approx(90.0) and qb["sd"] is None and qb["n"] == 1
     assert vb["indices"]["miss_index"]["mean"] == pytest.approx(10.0)
     html = path.read_text(encoding="utf-8")
     _assert_self_contained(html)
     assert 'id="variants"' in html and "85.00 ± 21.21 [70.00–100.00]" in html
+    assert "6.5 ± 6.4 [2.0–11.0]" in html and "1 of 3" in html
     assert len(re.findall(r'src="data:image/png;base64,', html)) == 2
     # without groups: no variants table, as before
     write_comparison([a1, a2], tmp_path / "cmp2")
