@@ -1105,8 +1105,8 @@ def _exit_root(t0, f0, df0, d2f0, direction, first, xi, yi, ci, si, Ai, Bi, n1i,
     wddy = 0.0
     Gjx = 0.0
     Gjy = 0.0
-    xp = t0  # the point before x and its f'' (for the f''' of the predicted residual)
-    d2p = d2f0
+    xprev = t0  # the point before x and its f'' (for the f''' of the predicted residual)
+    d2prev = d2f0
     for it in range(max_iter + 40):
         if it == 0 and first > 0.0:
             xn = x + direction * first  # the caller's quadratic-model prediction
@@ -1114,16 +1114,17 @@ def _exit_root(t0, f0, df0, d2f0, direction, first, xi, yi, ci, si, Ai, Bi, n1i,
             st, cubic = _halley_step(f, df, d2)
             xn = x - st
             small = abs(st) <= (small_h if cubic else small_n)
-            if not small and have_pt and x != xp:
+            if not small and have_pt and x != xprev:
                 # the residual after the step, predicted: the quadratic model's remainder (f a² for
                 # Halley's step, a = f f''/(2 f'²); f'' st²/2 for Newton's) plus f''' st³/6, f'''
                 # from the last two f''
                 a2 = f * d2 / (2.0 * df * df)
                 r2 = abs(f * a2 * a2) if cubic else 0.5 * abs(d2) * st * st
-                pred = r2 + abs((d2 - d2p) / (x - xp)) * abs(st * st * st) / 6.0
+                pred = r2 + abs((d2 - d2prev) / (x - xprev)) * abs(st * st * st) / 6.0
                 small = pred <= EXIT_PRED_FRAC * tol
             if small and (not have_hi or min(lo, hi) <= xn <= max(lo, hi)):
-                # converged: the remaining error is ~step³ (Halley) or ~step² (Newton), << tol
+                # converged: the remaining error is ~step³ (Halley) or ~step² (Newton), << tol,
+                # or predicted below EXIT_PRED_FRAC tol
                 if have_pt:
                     return (xn, True, wx + (wdx + 0.5 * wddx * (-st)) * (-st),
                             wy + (wdy + 0.5 * wddy * (-st)) * (-st), wdx - wddx * st, wdy - wddy * st,
@@ -1165,8 +1166,8 @@ def _exit_root(t0, f0, df0, d2f0, direction, first, xi, yi, ci, si, Ai, Bi, n1i,
             xm = 0.5 * (lo + hi)
             return (xm, True, wx + wdx * (xm - xn), wy + wdy * (xm - xn), wdx, wdy, Gjx, Gjy, True,
                     _third_derivative(t0, d2f0, xn, d2n))
-        xp = x
-        d2p = d2
+        xprev = x
+        d2prev = d2
         x = xn
         f = fn
         df = dfn
