@@ -208,13 +208,20 @@ def report(
 def compare(
     run_dirs: List[Path] = typer.Argument(..., help="Two or more run directories."),
     out: Path = typer.Option(Path("comparison"), "--out", "-o", help="Output directory."),
+    replicates: bool = typer.Option(
+        False, "--replicates",
+        help="Group runs named <variant>.seed<k> (a sweep's replicates) by variant: each "
+             "variant's mean and spread over its runs."),
 ) -> None:
     """Compare runs side by side: one table, overlaid histograms, bar charts of each index."""
 
     def body():
         from reports.compare import write_comparison
+        from seedsim.sweep import replicate_group
 
-        return write_comparison([Path(p) for p in run_dirs], out)
+        paths = [Path(p) for p in run_dirs]
+        groups = [replicate_group(p.resolve().name) for p in paths] if replicates else None
+        return write_comparison(paths, out, groups=groups)
 
     path = _run_guarded(body)
     typer.echo(f"comparison: {path}")

@@ -42,7 +42,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 __all__ = ["SweepError", "Variant", "VariantResult", "SweepSummary", "load_sweep", "run_sweep",
-           "run_variant"]
+           "run_variant", "replicate_group"]
 
 _SWEEP_KEYS = {"base", "name", "grid", "workers", "seeds"}
 _VARIANT_KEYS = {"name", "set", "drawing"}
@@ -157,6 +157,12 @@ def load_sweep(path) -> tuple[Path, str, list[Variant], int | None]:
     if dup:
         raise SweepError(f"{path}: variants: duplicate name {sorted(dup)[0]!r}")
     return base, name, variants, workers
+
+
+def replicate_group(run_name: str) -> str:
+    """The variant a replicate's run directory name belongs to: ``<variant>.seed<k>`` -> variant;
+    any other name is its own group (``seedsim compare --replicates``)."""
+    return re.sub(r"\.seed\d+$", "", run_name) or run_name
 
 
 def _replicates(path: Path, seeds, variants: list[Variant]) -> list[Variant]:

@@ -336,3 +336,20 @@ def test_sweep_seeds_errors_name_the_key(tmp_path, line, message):
     assert r.returncode == 2, r.stdout + r.stderr
     err = r.stderr.strip().splitlines()
     assert len(err) == 1 and message in err[0] and "bad.sweep.toml" in err[0], r.stderr
+
+
+def test_compare_replicates_groups_runs_by_variant(tmp_path):
+    from reports.synthetic import write_synthetic_run
+
+    names = ["v.seed1", "v.seed2", "w.seed1"]
+    for k, name in enumerate(names):
+        write_synthetic_run(tmp_path / name, n_seeds=12 + 2 * k, n_frames=15, dt_frame=0.02)
+    runs = [tmp_path / n for n in names]
+    r = seedsim("compare", *runs, "--replicates", "-o", tmp_path / "cmp")
+    assert r.returncode == 0, r.stderr
+    data = json.loads((tmp_path / "cmp" / "comparison.json").read_text())
+    assert [(v["label"], v["runs"]) for v in data["variants"]] == [("v", names[:2]), ("w", names[2:])]
+    assert data["variants"][0]["events_per_run"]["n"] == 2
+    r = seedsim("compare", *runs, "-o", tmp_path / "plain")
+    assert r.returncode == 0, r.stderr
+    assert "variants" not in json.loads((tmp_path / "plain" / "comparison.json").read_text())
