@@ -23,7 +23,10 @@ ref_check_rel_err_max, ns_per_apart, false_contacts``.
 ``seedsim bench speed`` (superellipses A/B = 1.25, n = 3): the pair list and warm data of the
 state after ``pre_steps`` steps, every pair moved on by one step of its velocity, then the
 engine's own call sequence (``_pp_warm``, the full kernel only when the warm start did not
-decide) timed over the contact pairs and over the apart pairs. ``ns_per_apart`` above times the same pairs moved
+decide) timed over the contact pairs and over the apart pairs; and the same contact pairs solved
+cold (warm data cleared: the full kernel from nothing, as for a new contact), so that warm and cold
+compare on the same pairs at the same tolerance (``warm_cold_overlap_rel_diff_max``: the largest
+relative difference of their overlaps). ``ns_per_apart`` above times the same pairs moved
 apart along their centre line to a gap of 1e-3 … 3e-2 of the size (near misses that pass the box test
 of a broad phase); ``false_contacts`` counts those reported in contact. ``failures`` counts code -1; ``missed`` counts pairs reported apart although
 the reference overlaps; ``fallbacks`` counts code 2.
@@ -216,7 +219,9 @@ def run(methods=None, tols=(1e-6, 1e-8, 1e-10), n_pairs=20000, seed=0, repeat=3,
 def engine_warm(n=1000, pre_steps=40000, repeat=20):
     """Warm narrow phase in the engine's setting (module docstring). Returns a dict with
     ``n, pre_steps, pairs, contacts, ns_per_warm_contact, ns_per_apart_pair, cold_fraction``
-    (the share of contact pairs the warm start handed to the cold path)."""
+    (the share of contact pairs the warm start handed to the cold path), ``ns_per_cold_contact``
+    (the same contacts from no warm data), ``warm_cold_overlap_rel_diff_max`` and
+    ``warm_cold_disagree`` (pairs in contact by one of the two solves only)."""
     from numba import njit
 
     from seedsim import bench_speed
@@ -243,7 +248,7 @@ def engine_warm(n=1000, pre_steps=40000, repeat=20):
     mid = METHOD_IDS["intersection"]
 
     @njit(cache=False)
-    def loop(ii, jj, pos, th, cs, a, b, warm, cold):
+    def loop(ii, jj, pos, th, cs, a, b, warm, cold, ov):
         acc = 0.0
         for e in range(ii.size):
             i = ii[e]
@@ -255,26 +260,37 @@ def engine_warm(n=1000, pre_steps=40000, repeat=20):
                 r = _pp_contact_cs(pos[i, 0], pos[i, 1], th[i], cs[i, 0], cs[i, 1], a, b, 3.0, 3.0,
                                    pos[j, 0], pos[j, 1], th[j], cs[j, 0], cs[j, 1], a, b, 3.0, 3.0, mid,
                                    1e-10, 50, warm[e])
+            ov[e] = r[1]
             acc += r[1]
         return acc
 
     out = {"n": int(n), "pre_steps": int(pre_steps), "pairs": int(len(jj)),
            "contacts": int(in_contact.sum())}
-    for key, sel in (("ns_per_warm_contact", in_contact), ("ns_per_apart_pair", apart)):
+    overlaps = {}
+    for key, sel, keep_warm in (("ns_per_warm_contact", in_contact, True),
+                                ("ns_per_apart_pair", apart, True),
+                                ("ns_per_cold_contact", in_contact, False)):
         cold = np.zeros(1, dtype=np.int64)
-        w0 = np.ascontiguousarray(warm0[sel])
+        w0 = np.ascontiguousarray(warm0[sel]) if keep_warm else np.zeros((int(sel.sum()), warm0.shape[1]))
         i2, j2 = ii[sel], jj[sel]
-        loop(i2, j2, pos, th, cs, a, b, w0.copy(), cold)
+        ov = np.zeros(i2.size)
+        loop(i2, j2, pos, th, cs, a, b, w0.copy(), cold, ov)
         best = math.inf
         for _ in range(repeat):
             w = w0.copy()
             cold[0] = 0
             t0 = time.perf_counter()
-            loop(i2, j2, pos, th, cs, a, b, w, cold)
+            loop(i2, j2, pos, th, cs, a, b, w, cold, ov)
             best = min(best, time.perf_counter() - t0)
         out[key] = best * 1e9 / max(int(sel.sum()), 1)
+        overlaps[key] = ov
         if key == "ns_per_warm_contact":
             out["cold_fraction"] = float(cold[0]) / max(int(sel.sum()), 1)
+    w_ov, c_ov = overlaps["ns_per_warm_contact"], overlaps["ns_per_cold_contact"]
+    both = (w_ov > 0.0) & (c_ov > 0.0)
+    out["warm_cold_overlap_rel_diff_max"] = (float(np.max(np.abs(w_ov[both] - c_ov[both]) / c_ov[both]))
+                                             if both.any() else math.nan)
+    out["warm_cold_disagree"] = int(((w_ov > 0.0) != (c_ov > 0.0)).sum())  # contact in one only
     return out
 
 

@@ -44,6 +44,9 @@ def test_engine_warm_reports_the_engine_call_sequence():
     assert 0.0 <= r["cold_fraction"] < 0.2
     assert math.isfinite(r["ns_per_warm_contact"]) and r["ns_per_warm_contact"] > 0.0
     assert math.isfinite(r["ns_per_apart_pair"]) and r["ns_per_apart_pair"] > 0.0
+    # the same contacts solved cold agree with the warm solves to well within the tests' 1e-6
+    assert math.isfinite(r["ns_per_cold_contact"]) and r["ns_per_cold_contact"] > 0.0
+    assert r["warm_cold_overlap_rel_diff_max"] < 1e-6
 
 
 def test_seeds_mix_holds_the_preset_shapes_and_overlaps():
