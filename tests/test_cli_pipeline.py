@@ -353,3 +353,34 @@ def test_compare_replicates_groups_runs_by_variant(tmp_path):
     r = seedsim("compare", *runs, "-o", tmp_path / "plain")
     assert r.returncode == 0, r.stderr
     assert "variants" not in json.loads((tmp_path / "plain" / "comparison.json").read_text())
+
+
+def test_a_solver_error_during_the_run_is_one_line_and_the_run_says_failed(tmp_path, monkeypatch):
+    """The modeler refuses every scene the engine is known to refuse, so this path is reached
+    only by a SolverError from inside ``simulate``: here one raised on the first frame, after
+    the run directory exists. The pipeline turns it into one line naming the scene and keeps the
+    run directory with status "failed", the message and the frame already written."""
+    import solver.engine
+    from seedsim.pipeline import PipelineError, run_scene
+    from solver.errors import SolverError
+
+    real = solver.engine.simulate
+
+    def simulate_then_fail(model, *, on_frame=None, **kw):
+        def first_frame_then_fail(frame):
+            on_frame(frame)
+            raise SolverError("Model walls: the engine refuses this drawing (test)")
+        return real(model, on_frame=first_frame_then_fail, **kw)
+
+    monkeypatch.setattr(solver.engine, "simulate", simulate_then_fail)
+    scene = tiny_scene(tmp_path)
+    out = tmp_path / "run"
+    with pytest.raises(PipelineError) as err:
+        run_scene(scene, out=out, report=False, quiet=True)
+    msg = str(err.value)
+    assert msg == f"{scene}: Model walls: the engine refuses this drawing (test)" and "\n" not in msg
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["status"] == "failed" and "SolverError" in meta["message"]
+    from reports.run_io import open_run
+
+    assert open_run(out).n_frames >= 1  # what was written before the error is kept
