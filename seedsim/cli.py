@@ -277,9 +277,33 @@ def sweep(
     for v in summary.variants:
         typer.echo(f"{v.name:<24} {v.status:<12} {v.message}")
     if summary.comparison:
+        _echo_variants(Path(summary.comparison).with_name("comparison.json"))
         typer.echo(f"comparison: {summary.comparison}")
     if failed:
         raise typer.Exit(EXIT_UNSTABLE)
+
+
+def _echo_variants(comparison_json: Path) -> None:
+    """A sweep with replicates: each variant's QFI, miss and multiples as mean ± SD over its runs."""
+    try:
+        variants = json.loads(comparison_json.read_text()).get("variants")
+    except (OSError, ValueError):
+        return
+    if not variants:
+        return
+
+    def spread(s) -> str:
+        if s["mean"] is None:
+            return "—"
+        return f"{s['mean']:.0f}" + ("" if s["sd"] is None else f" ± {s['sd']:.0f}")
+
+    typer.echo(f"{'variant':<24} {'runs':>8} {'seeds/run':>10} {'QFI [%]':>10} {'miss [%]':>10} "
+               f"{'mult. [%]':>10}")
+    for v in variants:
+        ix = v["indices"]
+        typer.echo(f"{v['label']:<24} {v['n_meaningful']:>2} of {v['n_runs']:<2} "
+                   f"{v['events_per_run']['mean'] or 0.0:>10.1f} {spread(ix['quality_of_feed_index']):>10} "
+                   f"{spread(ix['miss_index']):>10} {spread(ix['multiples_index']):>10}")
 
 
 # ------------------------------------------------------------------------------------------ bench

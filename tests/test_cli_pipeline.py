@@ -320,6 +320,10 @@ seeds = [3, 5]
     assert [v["label"] for v in cmp["variants"]] == ["rpm=20.0", "rpm=40.0"]
     assert all(v["runs"] == [f"{v['label']}.seed3", f"{v['label']}.seed5"] for v in cmp["variants"])
     assert 'id="variants"' in (out / "comparison" / "comparison.html").read_text(encoding="utf-8")
+    # the terminal gets the variants' summary too
+    table = [ln for ln in r.stdout.splitlines() if ln.startswith(("variant ", "rpm=20.0 ", "rpm=40.0 "))]
+    assert len(table) == 3 and "QFI [%]" in table[0], r.stdout
+    assert all(" of 2" in ln for ln in table[1:]), r.stdout
 
 
 @pytest.mark.parametrize("line, message", [
