@@ -16,7 +16,7 @@ A sweep file (TOML) names a base scene and its variants::
     drawing = { generator = "outer_cell_wheel", params = { wheel_diameter = 80.0 } }
 
 `drawing.generator` names a generator of `samples.generate` (`make_<generator>`); the variant's
-drawing is generated into its own directory and replaces `[drawing] file`.
+drawing is generated into `<sweep dir>/drawings/<variant>/` and replaces `[drawing] file`.
 
 `seeds` runs every variant once per value of `run.seed` (the seed of the feeds' random positions,
 sizes and orientations), as `<variant>.seed<k>`: one run of a few seconds counts 10-20 seeds, and
@@ -217,7 +217,9 @@ def run_variant(base: str, variant: Variant, run_dir: str, max_steps=None, repor
                                      str(run_path), time.perf_counter() - t0)
         overrides = dict(variant.overrides)
         if variant.generator:
-            gen_dir = run_path.parent / f"{run_path.name}.drawing"
+            # beside the runs, not as <run>.drawing: a glob over the runs (`*.seed*`) must not
+            # catch the drawings
+            gen_dir = run_path.parent / "drawings" / run_path.name
             gen_dir.mkdir(parents=True, exist_ok=True)
             dxf = gen_dir / f"{variant.generator}.dxf"
             _generator(variant.generator)(dxf, **variant.generator_params)

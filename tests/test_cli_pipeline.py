@@ -123,6 +123,9 @@ def test_every_sample_sweep_runs_a_few_steps(sweep, tmp_path):
     assert r.returncode == 0, r.stdout + r.stderr
     results = json.loads((tmp_path / "sw" / "sweep_results.json").read_text())
     assert len(results) >= 2 and all(v["status"] == "finished" for v in results)
+    # `seedsim compare <sweep>/*.seed* --replicates` (README) catches run directories only
+    replicas = list((tmp_path / "sw").glob("*.seed*"))
+    assert len(replicas) == len(results) and all((p / "run.json").exists() for p in replicas)
 
 
 def test_run_report_export_compare(tmp_path):
