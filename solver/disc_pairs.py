@@ -9,8 +9,9 @@ read once per row, forces on seed i are summed in registers and written once per
 alive test of j comes after the distance test. Row, entry and neighbour indices are unsigned
 (uint64): Numba wraps a signed index around when it is negative, and skipping that on every array
 access measured 12 % of this loop (42.3 -> 37.2 ns per seed, the dense pile of `bench speed`). It
-computes the same numbers as the general loop (the same formulas in the same order;
-`tests/test_disc_pairs.py` checks it against `_pair_rows`).
+computes the same numbers as the general loop: the same formulas in the same order, compiled with
+fused multiply-adds (`solver._jit.FMA`: 35.5 -> 29.6 ns per seed), so they agree to rounding
+(`tests/test_disc_pairs.py` checks it against `_pair_rows` to 1e-12 of each array's scale).
 
 Arrays as in `forces._pair_rows`: pos, vel (n, 2) [m], [m/s]; om (n,) [rad/s]; rb (n,) disc
 radius [m]; mass, inertia (n,) [kg], [kg m^2]; mat (n,) material index; alive (n,) uint8;
@@ -27,13 +28,13 @@ import math
 import numpy as np
 from numba import njit
 
-from solver._jit import CACHE, FASTMATH
+from solver._jit import CACHE, FMA
 from solver.forces import rolling_torque, tangential_spring
 
 __all__ = ["_disc_rows"]
 
 
-@njit(cache=CACHE, fastmath=FASTMATH)
+@njit(cache=CACHE, fastmath=FMA)
 def _disc_rows(lo, hi, pos, vel, om, rb, mass, inertia, mat, alive, minsemi, start, nj, hist,
                warm, ef, ecode, frc, trq, direct, kn, kt, zeta, mu, mur, dt, hist_dt, has_roll,
                deep_frac):

@@ -26,7 +26,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from solver._jit import CACHE, FASTMATH
+from solver._jit import CACHE, FMA
 
 __all__ = [
     "_predict_one",
@@ -42,7 +42,7 @@ __all__ = [
 ]
 
 
-@njit(cache=CACHE, fastmath=FASTMATH, inline="always")
+@njit(cache=CACHE, fastmath=FMA, inline="always")
 def _predict_one(i, dt, pos, vel, frc, inv_m, xnew, pos_ref, part_center, ppose, pcs, pose_ref,
                  pmoving):
     """x(t + dt) of live particle i into xnew[i]; returns its largest squared displacement
@@ -81,7 +81,7 @@ def _predict_one(i, dt, pos, vel, frc, inv_m, xnew, pos_ref, part_center, ppose,
     return dmax
 
 
-@njit(cache=CACHE, fastmath=FASTMATH)
+@njit(cache=CACHE, fastmath=FMA)
 def _predict_range(lo, hi, dt, pos, vel, frc, inv_m, alive, xnew, pos_ref,
                    part_center, ppose, pcs, pose_ref, pmoving):
     """x(t + dt) into xnew (n, 2) [m] for lo <= i < hi; returns the largest squared displacement
@@ -99,7 +99,7 @@ def _predict_range(lo, hi, dt, pos, vel, frc, inv_m, alive, xnew, pos_ref,
     return dmax
 
 
-@njit(cache=CACHE, fastmath=FASTMATH)
+@njit(cache=CACHE, fastmath=FMA)
 def _kick_predict_range(lo, hi, dt, pos, vel, om, frc, trq, inv_m, inv_i, alive, xnew, pos_ref,
                         part_center, ppose, pcs, pose_ref, pmoving, th, domain):
     """Second kick of this step fused with the prediction of the next one (the same arithmetic
@@ -141,7 +141,7 @@ def _kick_predict_range(lo, hi, dt, pos, vel, om, frc, trq, inv_m, inv_i, alive,
     return dmax, tot - tot == 0.0 and not outside
 
 
-@njit(cache=CACHE, fastmath=FASTMATH, parallel=True)
+@njit(cache=CACHE, fastmath=FMA, parallel=True)
 def _kick_predict_par(n, nblk, blk, dt, pos, vel, om, frc, trq, inv_m, inv_i, alive, xnew,
                       pos_ref, part_center, ppose, pcs, pose_ref, pmoving, th, domain):
     """Parallel `_kick_predict_range` over nblk blocks; blk (nblk,) receives the block maxima.
@@ -166,7 +166,7 @@ def _kick_predict_par(n, nblk, blk, dt, pos, vel, om, frc, trq, inv_m, inv_i, al
     return m, unclean == 0
 
 
-@njit(cache=CACHE, fastmath=FASTMATH, inline="always")
+@njit(cache=CACHE, fastmath=FMA, inline="always")
 def _commit_one(i, dt, pos, th, vel, om, frc, trq, inv_m, inv_i, xnew, pos_prev):
     """First kick and drift of live particle i: v, w to the half step, x = xnew (bitwise the
     predicted value), theta += dt w."""
@@ -181,7 +181,7 @@ def _commit_one(i, dt, pos, th, vel, om, frc, trq, inv_m, inv_i, xnew, pos_prev)
     th[i] = th[i] + dt * om[i]
 
 
-@njit(cache=CACHE, fastmath=FASTMATH, parallel=True)
+@njit(cache=CACHE, fastmath=FMA, parallel=True)
 def _predict_par(n, nblk, blk, dt, pos, vel, frc, inv_m, alive, xnew, pos_ref,
                  part_center, ppose, pcs, pose_ref, pmoving):
     """Parallel `_predict_range` over nblk blocks; blk (nblk,) receives the block maxima."""
@@ -198,7 +198,7 @@ def _predict_par(n, nblk, blk, dt, pos, vel, frc, inv_m, alive, xnew, pos_ref,
     return m
 
 
-@njit(cache=CACHE, fastmath=FASTMATH)
+@njit(cache=CACHE, fastmath=FMA)
 def _commit_range(lo, hi, dt, pos, th, vel, om, frc, trq, inv_m, inv_i, alive, xnew, pos_prev):
     """First kick and drift: v, w to the half step, x = xnew (bitwise the predicted value), theta."""
     hdt = 0.5 * dt
@@ -215,7 +215,7 @@ def _commit_range(lo, hi, dt, pos, th, vel, om, frc, trq, inv_m, inv_i, alive, x
         th[i] = th[i] + dt * om[i]
 
 
-@njit(cache=CACHE, fastmath=FASTMATH, parallel=True)
+@njit(cache=CACHE, fastmath=FMA, parallel=True)
 def _commit_par(n, nblk, dt, pos, th, vel, om, frc, trq, inv_m, inv_i, alive, xnew, pos_prev):
     bs = (n + nblk - 1) // nblk
     for b in prange(nblk):
@@ -224,7 +224,7 @@ def _commit_par(n, nblk, dt, pos, th, vel, om, frc, trq, inv_m, inv_i, alive, xn
         _commit_range(lo, hi, dt, pos, th, vel, om, frc, trq, inv_m, inv_i, alive, xnew, pos_prev)
 
 
-@njit(cache=CACHE, fastmath=FASTMATH)
+@njit(cache=CACHE, fastmath=FMA)
 def _kick_range(lo, hi, dt, vel, om, frc, trq, inv_m, inv_i, alive):
     """Second kick: v(t + dt) = v(t + dt/2) + dt/2 F(t + dt)/m, same for w."""
     hdt = 0.5 * dt
@@ -236,7 +236,7 @@ def _kick_range(lo, hi, dt, vel, om, frc, trq, inv_m, inv_i, alive):
         om[i] = om[i] + hdt * trq[i] * inv_i[i]
 
 
-@njit(cache=CACHE, fastmath=FASTMATH, parallel=True)
+@njit(cache=CACHE, fastmath=FMA, parallel=True)
 def _kick_par(n, nblk, dt, vel, om, frc, trq, inv_m, inv_i, alive):
     bs = (n + nblk - 1) // nblk
     for b in prange(nblk):

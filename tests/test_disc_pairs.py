@@ -1,6 +1,6 @@
 """The lean disc loop (`solver.disc_pairs._disc_rows`) against the general pair loop
 (`solver.forces._pair_rows` with discs_only = False, which takes its disc branch per pair): the
-same forces, torques, springs, codes and counts on a random packing of discs of three sizes and
+same forces (to rounding: the lean loop is compiled with fused multiply-adds), torques, springs, codes and counts on a random packing of discs of three sizes and
 two materials, with dead seeds, rolling resistance on and off, both output modes, and an overlap
 past the deep limit. (Whole runs through the lean loop: every disc physics test of
 test_physics.py and test_engine.py, since the engine takes it for every disc scene under the
@@ -83,13 +83,13 @@ def test_lean_disc_loop_matches_the_general_loop(direct, has_roll, legacy):
         res[name] = (out, frc, trq, hist[:cnt], warm[:cnt, 0], ecode[:cnt], ef[:cnt])
     (og, fg, tg, hg, wg, cg, eg), (ol, fl, tl, hl, wl, cl, el) = res["general"], res["lean"]
     assert og[0] == ol[0] > 50 and og[2] == ol[2] == 0  # contacts, failures
-    assert og[3:6] == ol[3:6] and og[3] >= 0  # the same first deep pair reported
+    assert og[3:5] == ol[3:5] and og[3] >= 0  # the same first deep pair reported
     assert np.array_equal(cg, cl) and set(np.unique(cl)) == {0, 1, 4}
-    assert np.array_equal(fg, fl) and np.array_equal(tg, tl)
-    assert np.array_equal(hg, hl) and np.array_equal(wg, wl)
+    # the lean loop is compiled with fused multiply-adds (solver._jit.FMA): equal to rounding
+    assert og[5] == pytest.approx(ol[5], rel=1e-12)
+    for g, lean in ((fg, fl), (tg, tl), (hg, hl), (wg, wl)) + (((eg, el),) if not direct else ()):
+        assert np.abs(g - lean).max() <= 1e-12 * np.abs(g).max()
     assert not hl[:, 1].any()  # springs are scalars after the step
-    if not direct:
-        assert np.array_equal(eg, el)
     assert np.abs(tg).max() > 1e-6  # torques are not trivially zero
 
 
