@@ -8,17 +8,23 @@ entry, the tangential spring and (when the scene has it) rolling resistance. Per
 read once per row, forces on seed i are summed in registers and written once per row, and the
 alive test of j comes after the distance test. Row, entry and neighbour indices are unsigned
 (uint64): Numba wraps a signed index around when it is negative, and skipping that on every array
-access measured 12 % of this loop (42.3 -> 37.2 ns per seed, the dense pile of `bench speed`). It
-computes the same numbers as the general loop: the same formulas in the same order, compiled with
-fused multiply-adds (`solver._jit.FMA`: 35.5 -> 29.6 ns per seed), so they agree to rounding
-(`tests/test_disc_pairs.py` checks it against `_pair_rows` to 1e-12 of each array's scale).
+access measured 12 % of this loop (42.3 -> 37.2 ns per seed, the dense pile of `bench speed`).
+
+What it carries per list entry is one row ``warm[e] = (c_n, s)`` (`solver.state.DISC_ROW`): the
+cached dashpot coefficient and the signed tangential spring, side by side, so an entry streams one
+array, not two (the general loop keeps the spring in ``hist``; 38.6 -> 35.1 ns per seed at
+N = 4000). It computes the general loop's formulas with the lever arms taken straight from the
+chord midpoint's distance along the normal (p - x_i = a n, p - x_j = a n - d), the deep-overlap
+limit from the radii (a disc's smallest semi-axis is its radius), and fused multiply-adds
+(`solver._jit.FMA`: 35.5 -> 29.6 ns per seed, N = 1000), so it agrees with the general loop to
+rounding (`tests/test_disc_pairs.py` checks it against `_pair_rows` to 1e-12 of each array's
+scale).
 
 Arrays as in `forces._pair_rows`: pos, vel (n, 2) [m], [m/s]; om (n,) [rad/s]; rb (n,) disc
 radius [m]; mass, inertia (n,) [kg], [kg m^2]; mat (n,) material index; alive (n,) uint8;
-minsemi (n,) [m]; start (n + 1,), nj (cap,) the half neighbour list; hist (cap, 2) [m] tangential
-springs (`forces.tangential_spring`: the signed length in column 0); warm (cap, WARM_SIZE), column 0
-the cached c_n [N s/m]; ef (cap, 5), ecode (cap,) int8;
-frc (n, 2) [N], trq (n,) [N m]; kn, kt, zeta, mu, mur (M, M) pair tables.
+start (n + 1,), nj (cap,) the half neighbour list; warm (cap, 2) the rows above [N s/m], [m]
+(c_n = 0: not cached yet; the spring as `forces.tangential_spring` keeps it); ef (cap, 5), ecode
+(cap,) int8; frc (n, 2) [N], trq (n,) [N m]; kn, kt, zeta, mu, mur (M, M) pair tables.
 """
 
 from __future__ import annotations
@@ -35,9 +41,8 @@ __all__ = ["_disc_rows"]
 
 
 @njit(cache=CACHE, fastmath=FMA)
-def _disc_rows(lo, hi, pos, vel, om, rb, mass, inertia, mat, alive, minsemi, start, nj, hist,
-               warm, ef, ecode, frc, trq, direct, kn, kt, zeta, mu, mur, dt, hist_dt, has_roll,
-               deep_frac):
+def _disc_rows(lo, hi, pos, vel, om, rb, mass, inertia, mat, alive, start, nj, warm, ef, ecode,
+               frc, trq, direct, kn, kt, zeta, mu, mur, dt, hist_dt, has_roll, deep_frac):
     """Linear-law disc contacts of the list rows lo <= i < hi (see `forces._pair_rows` for
     direct / ef and the return value (contacts, fallbacks = 0, failures, deep_i, deep_j,
     deep_overlap))."""
@@ -62,7 +67,6 @@ def _disc_rows(lo, hi, pos, vel, om, rb, mass, inertia, mat, alive, minsemi, sta
         ri = rb[i]
         mi = mass[i]
         ma = mat[i]
-        lim_i = minsemi[i]
         fxi = 0.0
         fyi = 0.0
         tqi = 0.0
@@ -75,9 +79,8 @@ def _disc_rows(lo, hi, pos, vel, om, rb, mass, inertia, mat, alive, minsemi, sta
             rs = ri + rj
             if d2 >= rs * rs or alive[j] == 0:
                 ecode[e] = 0
-                if hist[e, 0] != 0.0 or hist[e, 1] != 0.0:
-                    hist[e, 0] = 0.0
-                    hist[e, 1] = 0.0
+                if warm[e, 1] != 0.0:
+                    warm[e, 1] = 0.0
                 continue
             d = math.sqrt(d2)
             if d <= 0.0:
@@ -89,13 +92,14 @@ def _disc_rows(lo, hi, pos, vel, om, rb, mass, inertia, mat, alive, minsemi, sta
             nx = dx * inv_d
             ny = dy * inv_d
             a = 0.5 * (d + (ri * ri - rj * rj) * inv_d)
-            # contact point p = x_i + a n; lever arms p - x_i and p - x_j
-            rix = (xi + a * nx) - xi
-            riy = (yi + a * ny) - yi
-            rjx = (xi + a * nx) - pos[j, 0]
-            rjy = (yi + a * ny) - pos[j, 1]
-            vrx = (vxi - omi * riy) - (vel[j, 0] - om[j] * rjy)
-            vry = (vyi + omi * rix) - (vel[j, 1] + om[j] * rjx)
+            # contact point p = x_i + a n; lever arms p - x_i = a n and p - x_j = a n - d
+            rix = a * nx
+            riy = a * ny
+            rjx = rix - dx
+            rjy = riy - dy
+            omj = om[j]
+            vrx = (vxi - omi * riy) - (vel[j, 0] - omj * rjy)
+            vry = (vyi + omi * rix) - (vel[j, 1] + omj * rjx)
             vn = vrx * nx + vry * ny
             mb = mat[j]
             k = kn[ma, mb]
@@ -105,10 +109,9 @@ def _disc_rows(lo, hi, pos, vel, om, rb, mass, inertia, mat, alive, minsemi, sta
                 cn = 2.0 * zeta[ma, mb] * math.sqrt(k * (mi * mj / (mi + mj)))
                 warm[e, 0] = cn
             fn = k * delta + cn * vn
-            ftx, fty, us = tangential_spring(hist[e, 0], hist[e, 1], nx, ny, vrx, vry, hist_dt,
+            ftx, fty, us = tangential_spring(warm[e, 1], 0.0, nx, ny, vrx, vry, hist_dt,
                                              kt[ma, mb], 0.5 * cn, mu[ma, mb], fn)
-            hist[e, 0] = us
-            hist[e, 1] = 0.0
+            warm[e, 1] = us
             fx = -fn * nx + ftx
             fy = -fn * ny + fty
             ti = rix * fy - riy * fx
@@ -119,7 +122,7 @@ def _disc_rows(lo, hi, pos, vel, om, rb, mass, inertia, mat, alive, minsemi, sta
                 rr = li * lj / (li + lj) if li + lj > 0.0 else 0.0
                 ii = inertia[i]
                 ij = inertia[j]
-                tr = rolling_torque(mur[ma, mb], fn, rr, omi - om[j], ii * ij / (ii + ij), dt)
+                tr = rolling_torque(mur[ma, mb], fn, rr, omi - omj, ii * ij / (ii + ij), dt)
                 ti += tr
                 tj -= tr
             if direct:
@@ -137,7 +140,7 @@ def _disc_rows(lo, hi, pos, vel, om, rb, mass, inertia, mat, alive, minsemi, sta
                 ef[e, 4] = delta
             ncont += 1
             code = 1
-            lim = lim_i if lim_i < minsemi[j] else minsemi[j]
+            lim = ri if ri < rj else rj
             if delta > deep_frac * lim:
                 code = 4
                 if bad_i < 0:

@@ -114,7 +114,7 @@ from solver.motion import _part_pose, prepare_motion
 from solver.sensors import EV_COLS, _end_of_step
 from solver.shapes import _aabb_half_cs
 from solver.walls import JOINT_MAX, wall_joints
-from solver.state import (COUNTER_NAMES, N_COUNTERS, STATUS_ALIVE, STATUS_JAMMED,
+from solver.state import (COUNTER_NAMES, DISC_ROW, N_COUNTERS, STATUS_ALIVE, STATUS_JAMMED,
                           STATUS_LEFT_DOMAIN, STATUS_REMOVED_SENSOR, STATUS_UNBORN, WARM_SIZE, Frame,
                           Lists, Live, Result)
 from solver.timestep import area_law_stiffness, check_dt, hertz_stiffness
@@ -261,9 +261,9 @@ def _pairs_range(lo, hi, direct, PT, NL, TB, fpar, ipar, hist_dt, out):
     kn, kt, zeta, mu, mur = TB
     if ipar[3] != 0 and ipar[0] == NORMAL_LINEAR:  # discs only, linear law: the lean loop
         nc, nfb, nfail, bi, bj, bd = _disc_rows(
-            lo, hi, pos, vel, om, rb, mass, inertia, mat, alive, minsemi, nb_start, nb_j, nb_hist,
-            nb_warm, ef, ecode, frc, trq, direct, kn, kt, zeta, mu, mur, fpar[0], hist_dt,
-            ipar[4] != 0, fpar[2])
+            lo, hi, pos, vel, om, rb, mass, inertia, mat, alive, nb_start, nb_j, nb_warm, ef,
+            ecode, frc, trq, direct, kn, kt, zeta, mu, mur, fpar[0], hist_dt, ipar[4] != 0,
+            fpar[2])
     else:
         nc, nfb, nfail, bi, bj, bd = _pair_rows(
             lo, hi, pos, th, vel, om, shape, rb, isdisc, mass, inertia, mat, alive, minsemi, aabb,
@@ -705,7 +705,11 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
     pose_ref = np.zeros((P, 5))
     pose_ref[:, 3] = 1.0
 
-    warm_w = 1 if setup.discs_only else WARM_SIZE  # disc pairs keep only c_n in their warm row
+    # pair rows: the lean disc loop keeps (c_n, spring), other disc scenes only c_n
+    if setup.discs_only:
+        warm_w = DISC_ROW if int(model.normal_law) == NORMAL_LINEAR else 1
+    else:
+        warm_w = WARM_SIZE
     if resume is not None:
         st = resume
         step = int(st["step"])

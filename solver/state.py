@@ -10,7 +10,9 @@ Glossary (shared by every solver module; see also `solver/model.py`):
     n_hat    unit contact normal from i to j (or to the wall);  delta overlap [m]
     hist     tangential spring [m] per list entry (and, for walls, the side of the wall)
     warm     narrow-phase warm-start data per list entry (`warm[2] == 0`: cold): pairs
-             (`solver.contact.WARM_SIZE`,) (a scene of only discs: (1,), the cached c_n), walls (4,)
+             (`solver.contact.WARM_SIZE`,), walls (4,); a scene of only discs keeps (1,), the
+             cached c_n, and under the linear law (the lean disc loop) (`DISC_ROW`,) = (2,):
+             c_n [N s/m] and the signed tangential spring [m], its `hist` left at zero
     status   (N,) int8 STATUS_*: unborn, alive, removed at a sensor, left the domain, taken out
              jammed (`Model.on_jam == "remove"`)
 
@@ -38,6 +40,7 @@ __all__ = [
     "Result",
     "Live",
     "Lists",
+    "DISC_ROW",
     "COUNTER_NAMES",
 ]
 
@@ -161,12 +164,35 @@ class Live:
         return cls(None, props, *(np.asarray(state["live_" + f]) for f in _LIVE_FIELDS))
 
 
+#: pair rows of the lean disc loop (`solver.disc_pairs`): [c_n, spring] in one (cap, 2) array
+DISC_ROW = 2
+
+
+def _scalar_springs(start, nj, hist, pos):
+    """Signed tangential springs (used,) [m] of pair history rows `hist` (used, 2): column 0 where
+    column 1 is zero (the scalar form), else a world vector (u_x, u_y) of a checkpoint written
+    before the scalar form, turned onto the tangent of the pair's centre line at `pos` (n, 2) [m]
+    as `solver.forces.tangential_spring` turns it on first use."""
+    rows = np.repeat(np.arange(start.shape[0] - 1), np.diff(start))
+    s = hist[:, 0].copy()
+    leg = hist[:, 1] != 0.0
+    if leg.any():
+        d = pos[nj[leg]] - pos[rows[leg]]
+        nrm = np.hypot(d[:, 0], d[:, 1])
+        nrm[nrm == 0.0] = 1.0
+        ux, uy = hist[leg, 0], hist[leg, 1]
+        s[leg] = np.copysign(np.hypot(ux, uy), (uy * d[:, 0] - ux * d[:, 1]) / nrm)
+    return s
+
+
 class Lists:
     """Pair and wall neighbour lists (CSR) with their history and scratch buffers.
 
-    ``warm_size``: columns of the pair warm-start rows, ``solver.contact.WARM_SIZE`` (10), or 1 for
+    ``warm_size``: columns of the pair warm-start rows, ``solver.contact.WARM_SIZE`` (22); 1 for
     a scene of only discs, whose pairs keep just the cached dashpot coefficient there (a tenth of
-    the memory streamed per step by the pair loop).
+    the memory streamed per step by the pair loop); `DISC_ROW` for the lean disc loop, whose
+    pairs keep the spring beside it and leave ``nb_hist`` at zero (one stream per entry instead
+    of two: 38.6 -> 35.1 ns per seed on the dense N = 4000 pile).
     """
 
     def __init__(self, n: int, pair_cap: int, wall_cap: int, warm_size: int = WARM_SIZE):
@@ -272,16 +298,32 @@ class Lists:
 
     @classmethod
     def from_state(cls, state, warm_size: int = WARM_SIZE) -> "Lists":
+        """Lists of a checkpoint, in the layout `warm_size` (see the class). Springs move between
+        ``nb_hist`` and the `DISC_ROW` layout when the checkpoint's layout is the other one (a
+        world-vector spring of an old checkpoint is turned onto the tangent at the checkpoint's
+        positions); warm starts of another layout are dropped (resume cold, flags 0)."""
         n = int(np.asarray(state["nb_start"]).shape[0]) - 1
         out = cls(n, int(state["pair_cap"]), int(state["wall_cap"]), warm_size)
         up = int(np.asarray(state["nb_start"])[-1])
         uw = int(np.asarray(state["wl_start"])[-1])
         out.nb_start[:] = state["nb_start"]
         out.nb_j[:up] = state["nb_j"]
-        out.nb_hist[:up] = state["nb_hist"]
         w = np.asarray(state["nb_warm"])
-        if w.ndim == 2 and w.shape[1] == out.warm_size:
-            out.nb_warm[:up] = w  # else a checkpoint of another layout: resume cold (flags 0)
+        same = w.ndim == 2 and w.shape[1] == out.warm_size
+        if same:
+            out.nb_warm[:up] = w
+        if warm_size == DISC_ROW and not same:
+            if w.ndim == 2 and w.shape[1] == 1:
+                out.nb_warm[:up, 0] = w[:, 0]  # the cached c_n of the width-1 layout
+            out.nb_warm[:up, 1] = _scalar_springs(out.nb_start, out.nb_j[:up],
+                                                  np.asarray(state["nb_hist"]),
+                                                  np.asarray(state["live_pos"]))
+        elif warm_size != DISC_ROW and w.ndim == 2 and w.shape[1] == DISC_ROW:
+            out.nb_hist[:up, 0] = w[:, 1]
+            if warm_size == 1:
+                out.nb_warm[:up, 0] = w[:, 0]
+        else:
+            out.nb_hist[:up] = state["nb_hist"]
         out.wl_start[:] = state["wl_start"]
         out.wl_w[:uw] = state["wl_w"]
         out.wl_hist[:uw] = state["wl_hist"]

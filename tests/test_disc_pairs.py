@@ -1,10 +1,12 @@
 """The lean disc loop (`solver.disc_pairs._disc_rows`) against the general pair loop
 (`solver.forces._pair_rows` with discs_only = False, which takes its disc branch per pair): the
-same forces (to rounding: the lean loop is compiled with fused multiply-adds), torques, springs, codes and counts on a random packing of discs of three sizes and
-two materials, with dead seeds, rolling resistance on and off, both output modes, and an overlap
-past the deep limit. (Whole runs through the lean loop: every disc physics test of
-test_physics.py and test_engine.py, since the engine takes it for every disc scene under the
-linear law.)"""
+same forces, torques, springs, codes and counts (to rounding: the lean loop is compiled with fused
+multiply-adds) on a random packing of discs of three sizes and two materials, with dead seeds,
+rolling resistance on and off, both output modes, and an overlap past the deep limit. The lean
+loop's rows (c_n, spring) come from the general layout through `Lists.from_state`, as an older
+checkpoint resumes, world-vector springs included. (Whole runs through the lean loop: every disc
+physics test of test_physics.py and test_engine.py, since the engine takes it for every disc scene
+under the linear law.)"""
 
 import numpy as np
 import pytest
@@ -13,6 +15,7 @@ from solver.broadphase import _build_pairs
 from solver.contact import WARM_SIZE
 from solver.disc_pairs import _disc_rows
 from solver.forces import _gather_pairs, _pair_rows
+from solver.state import DISC_ROW, Lists
 
 
 def _packing(n=120, seed=3):
@@ -74,13 +77,23 @@ def test_lean_disc_loop_matches_the_general_loop(direct, has_roll, legacy):
                              inertia, mat, alive, r.copy(), np.zeros((n, 8)), start, nj, hist, warm,
                              ef, ecode, frc, trq, direct, kn, kt, zeta, mu, mur, 0, 1, 1e-10, 50,
                              1e-5, 1e-5, False, has_roll, 0.2)
+            springs = hist[:cnt, 0]
         else:
-            out = _disc_rows(0, n, pos, vel, om, r, mass, inertia, mat, alive, r.copy(), start, nj,
-                             hist, warm, ef, ecode, frc, trq, direct, kn, kt, zeta, mu, mur, 1e-5,
-                             1e-5, has_roll, 0.2)
+            # the lean loop's rows (c_n, spring), as a checkpoint of the general layout loads
+            lists = Lists.from_state({"nb_start": start, "nb_j": nj[:cnt], "nb_hist": hist[:cnt],
+                                      "nb_warm": warm[:cnt], "live_pos": pos, "pair_cap": len(nj),
+                                      "wall_cap": 16, "wl_start": np.zeros(n + 1, np.int64),
+                                      "wl_w": np.zeros(0, np.int64), "wl_hist": np.zeros((0, 3)),
+                                      "wl_warm": np.zeros((0, 4))}, DISC_ROW)
+            assert not lists.nb_hist.any()
+            warm = lists.nb_warm
+            out = _disc_rows(0, n, pos, vel, om, r, mass, inertia, mat, alive, start, nj, warm, ef,
+                             ecode, frc, trq, direct, kn, kt, zeta, mu, mur, 1e-5, 1e-5, has_roll,
+                             0.2)
+            springs = warm[:cnt, 1]
         if not direct:
             _gather_pairs(n, start, nj, ef, ecode, frc, trq)
-        res[name] = (out, frc, trq, hist[:cnt], warm[:cnt, 0], ecode[:cnt], ef[:cnt])
+        res[name] = (out, frc, trq, springs, warm[:cnt, 0], ecode[:cnt], ef[:cnt])
     (og, fg, tg, hg, wg, cg, eg), (ol, fl, tl, hl, wl, cl, el) = res["general"], res["lean"]
     assert og[0] == ol[0] > 50 and og[2] == ol[2] == 0  # contacts, failures
     assert og[3:5] == ol[3:5] and og[3] >= 0  # the same first deep pair reported
@@ -89,7 +102,7 @@ def test_lean_disc_loop_matches_the_general_loop(direct, has_roll, legacy):
     assert og[5] == pytest.approx(ol[5], rel=1e-12)
     for g, lean in ((fg, fl), (tg, tl), (hg, hl), (wg, wl)) + (((eg, el),) if not direct else ()):
         assert np.abs(g - lean).max() <= 1e-12 * np.abs(g).max()
-    assert not hl[:, 1].any()  # springs are scalars after the step
+    assert np.count_nonzero(hl) > 50  # springs carried in the rows
     assert np.abs(tg).max() > 1e-6  # torques are not trivially zero
 
 
@@ -153,3 +166,28 @@ def test_scalar_spring_is_the_turned_vector_spring():
             fl = tangential_spring(u[0], u[1], n[0], n[1], vr[0], vr[1], dt, kt, ct, mu, fn)
             assert np.allclose(fl, fs, rtol=1e-12, atol=1e-20)
     assert 50 < slips < 350  # both branches of the Coulomb limit were taken
+
+
+def test_checkpoint_springs_move_between_the_layouts():
+    """A checkpoint of the lean loop's rows resumed in the general layouts (a scene changed to
+    another normal law, or given a non-disc seed) keeps its springs in hist and, for discs, c_n;
+    and back, a world-vector spring turns onto the tangent of its pair's centre line."""
+    pos = np.array([[0.0, 0.0], [0.004, 0.003], [0.0, 0.005]])
+    start = np.array([0, 2, 2, 2])
+    nj = np.array([1, 2])
+    rows = np.array([[0.7, 2e-6], [0.9, -3e-6]])  # (c_n, spring)
+    base = {"nb_start": start, "nb_j": nj, "live_pos": pos, "pair_cap": 16, "wall_cap": 16,
+            "wl_start": np.zeros(4, np.int64), "wl_w": np.zeros(0, np.int64),
+            "wl_hist": np.zeros((0, 3)), "wl_warm": np.zeros((0, 4))}
+    lean = dict(base, nb_hist=np.zeros((2, 2)), nb_warm=rows)
+    one = Lists.from_state(lean, 1)
+    assert np.array_equal(one.nb_hist[:2, 0], rows[:, 1]) and not one.nb_hist[:2, 1].any()
+    assert np.array_equal(one.nb_warm[:2, 0], rows[:, 0])
+    full = Lists.from_state(lean, WARM_SIZE)
+    assert np.array_equal(full.nb_hist[:2, 0], rows[:, 1]) and not full.nb_warm.any()
+    assert np.array_equal(Lists.from_state(lean, DISC_ROW).nb_warm[:2], rows)
+    # world vectors (u_x, u_y): pair 0 has n = (0.8, 0.6), t = (-0.6, 0.8); pair 1 n = (0, 1), t = (-1, 0)
+    u = np.array([[-3e-6, 4e-6], [1e-6, 1e-6]])
+    back = Lists.from_state(dict(base, nb_hist=u, nb_warm=np.zeros((2, 1))), DISC_ROW)
+    assert np.allclose(back.nb_warm[:2, 1], [5e-6, -np.sqrt(2e-12)], rtol=1e-14, atol=0)
+    assert not back.nb_warm[:2, 0].any() and not back.nb_hist.any()
