@@ -177,11 +177,9 @@ def _scalar_springs(start, nj, hist, pos):
     s = hist[:, 0].copy()
     leg = hist[:, 1] != 0.0
     if leg.any():
-        d = pos[nj[leg]] - pos[rows[leg]]
-        nrm = np.hypot(d[:, 0], d[:, 1])
-        nrm[nrm == 0.0] = 1.0
+        d = pos[nj[leg]] - pos[rows[leg]]  # along n: only the sign of u . t is needed
         ux, uy = hist[leg, 0], hist[leg, 1]
-        s[leg] = np.copysign(np.hypot(ux, uy), (uy * d[:, 0] - ux * d[:, 1]) / nrm)
+        s[leg] = np.copysign(np.hypot(ux, uy), uy * d[:, 0] - ux * d[:, 1])
     return s
 
 
