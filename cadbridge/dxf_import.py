@@ -51,6 +51,7 @@ from cadbridge.primitives import (
     Layer,
     Segment,
     Source,
+    layer_key,
     make_arc,
     make_elliptic_arc,
 )
@@ -276,7 +277,7 @@ def _one_line(x) -> str:
 
 
 class _Reader:
-    """Walks model space (and block content) and collects primitives per layer (casefolded key)."""
+    """Walks model space (and block content) and collects primitives per layer (key: ``layer_key``)."""
 
     def __init__(self, doc, spath: str, factor: float, spline_tol: float):
         self.doc = doc
@@ -291,14 +292,14 @@ class _Reader:
         self._table_names = {}
         for lay in doc.layers:
             name = _layer_text(lay.dxf.name)
-            self._table_names.setdefault(name.casefold(), name)
+            self._table_names.setdefault(layer_key(name), name)
 
     # ---- helpers
     def _where(self, etype: str, handle: str) -> str:
         return f"{self.spath}: {etype} handle {handle}"
 
     def _add(self, layer: str, prim) -> None:
-        key = layer.casefold()
+        key = layer_key(layer)
         if key not in self.layer_names:
             self.layer_names[key] = self._table_names.get(key, layer)
         self.prims[key].append(prim)
@@ -340,7 +341,7 @@ class _Reader:
             own = src.dxf.get("handle", None) if src is not None else None
         handle = f"{prefix}/{own or '?'}" if prefix else str(own or "?")
         layer = _layer_text(e.dxf.get("layer", "0") or "0")
-        if parent_layer is not None and layer.casefold() == "0":
+        if parent_layer is not None and layer_key(layer) == "0":
             layer = parent_layer
         try:
             if etype == "LINE":

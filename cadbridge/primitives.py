@@ -34,6 +34,7 @@ from cadbridge.errors import CadError
 
 __all__ = [
     "TWO_PI",
+    "layer_key",
     "ANGLE_TOL",
     "Source",
     "Segment",
@@ -60,6 +61,12 @@ MAX_SAMPLES = 200_000
 # Gauss-Legendre nodes for the elliptic arc length (32 nodes per sub-interval of <= π/16 rad:
 # the integrand is analytic, the quadrature error is far below 1e-12 relative for ratio >= 1e-3).
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(32)
+
+
+def layer_key(name: str) -> str:
+    """The key under which layer names compare: ``str.lower``, as ezdxf's layer table and CAD
+    programs compare them ("Hopper" and "HOPPER" are one layer, "Straße" and "STRASSE" two)."""
+    return name.lower()
 
 
 def _vec2(v) -> np.ndarray:
@@ -539,17 +546,17 @@ class Drawing:
 
     def layer(self, name: str) -> Layer:
         """The layer called `name`, case-insensitively; CadError naming the known layers if none."""
-        key = name.casefold()
+        key = layer_key(name)
         for lname, layer in self.layers.items():
-            if lname.casefold() == key:
+            if layer_key(lname) == key:
                 return layer
         known = ", ".join(sorted(self.layers)) or "none"
         raise CadError(f"{self.path}: no layer {name!r} with geometry; layers: {known}")
 
     def has_layer(self, name: str) -> bool:
         """True if a layer called `name` (case-insensitive) has geometry."""
-        key = name.casefold()
-        return any(lname.casefold() == key for lname in self.layers)
+        key = layer_key(name)
+        return any(layer_key(lname) == key for lname in self.layers)
 
     def bbox(self) -> tuple[float, float, float, float] | None:
         """(xmin, ymin, xmax, ymax) [m] of all layers, None if empty."""

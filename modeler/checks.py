@@ -39,11 +39,8 @@ def load_drawing(spec, scene_path: Path, label: str):
 
 
 def find_layer(drawing, name: str):
-    """The drawing's layer whose name matches case-insensitively, or None."""
-    for key, layer in drawing.layers.items():
-        if key.lower() == name.lower():
-            return layer
-    return None
+    """The drawing's layer whose name matches case-insensitively (``cadbridge.layer_key``), or None."""
+    return drawing.layer(name) if drawing.has_layer(name) else None
 
 
 def layer_primitives(layer) -> list:

@@ -109,6 +109,30 @@ def test_a_layer_named_in_chinese_keeps_its_name(tmp_path, version):
     assert drawing.layer("种子轮").arcs[0].radius == pytest.approx(10 * MM)
 
 
+def test_layer_names_compare_as_cad_compares_them(tmp_path):
+    """Case-insensitive as ezdxf's layer table (str.lower): "Hopper" and "HOPPER" are one layer,
+    "Straße" and "STRASSE" two (casefold would merge them), and the scene finds each."""
+    from modeler.checks import find_layer
+
+    doc = _doc()
+    msp = doc.modelspace()
+    msp.add_circle((0, 0), 10, dxfattribs={"layer": "Straße"})
+    msp.add_circle((50, 0), 20, dxfattribs={"layer": "STRASSE"})
+    msp.add_circle((100, 0), 5, dxfattribs={"layer": "Hopper"})
+    msp.add_line((0, 50), (30, 50), dxfattribs={"layer": "HOPPER"})
+    path = tmp_path / "names.dxf"
+    doc.saveas(path)
+    drawing = cadbridge.load(path)
+    assert sorted(drawing.layers) == ["Hopper", "STRASSE", "Straße"]
+    assert drawing.layer("straße").arcs[0].radius == pytest.approx(10 * MM)
+    assert drawing.layer("strasse").arcs[0].radius == pytest.approx(20 * MM)
+    hopper = drawing.layer("HOPPER")
+    assert len(hopper.arcs) == 1 and len(hopper.segments) == 1
+    assert find_layer(drawing, "STRASSE") is drawing.layer("Strasse")
+    assert find_layer(drawing, "STRAßE") is drawing.layer("Straße")
+    assert find_layer(drawing, "Strand") is None
+
+
 def _nested(tmp_path, outer_scale, inner):
     doc = _doc()
     cell = doc.blocks.new("CELL")
@@ -168,3 +192,4 @@ def test_a_nested_block_without_walls_is_not_refused(tmp_path):
     doc.saveas(path)
     drawing = cadbridge.load(path)
     assert list(drawing.layers) == ["W"] and drawing.skipped == {"TEXT": 1}
+
