@@ -17,6 +17,8 @@ units override, ...), as `seedsim inspect` prints them.
 
 from __future__ import annotations
 
+import unicodedata
+
 __all__ = ["summarize", "format_table"]
 
 
@@ -42,6 +44,13 @@ def summarize(drawing) -> dict:
     }
 
 
+def _width(text: str) -> int:
+    """Columns `text` takes on a terminal: two for wide East Asian characters (a layer named 种子轮
+    takes six), none for combining marks."""
+    return sum(0 if unicodedata.combining(c) else 2 if unicodedata.east_asian_width(c) in "WF" else 1
+               for c in text)
+
+
 def format_table(summary: dict) -> str:
     """A readable per-layer table of a `summarize` result: counts, length [mm] and box [mm]."""
     head = ("layer", "segments", "arcs", "ellipses", "loops", "length [mm]",
@@ -54,12 +63,12 @@ def format_table(summary: dict) -> str:
             str(d["closed_loops"]), f"{d['length'] * 1e3:.3f}",
             *(f"{v * 1e3:.3f}" for v in box),
         ))
-    widths = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h)
+    widths = [max(_width(h), *(_width(r[i]) for r in rows)) if rows else _width(h)
               for i, h in enumerate(head)]
 
     def fmt(r):
-        return "  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in
-                         enumerate(zip(r, widths)))
+        return "  ".join(c + " " * (w - _width(c)) if i == 0 else " " * (w - _width(c)) + c
+                         for i, (c, w) in enumerate(zip(r, widths)))
 
     lines = [
         f"drawing units: {summary['source_units']}; lengths below in mm "

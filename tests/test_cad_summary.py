@@ -77,3 +77,22 @@ def test_write_png(drawing, tmp_path):
     nearest = np.argmin(np.abs(rgb[sat, None, :] - colours[None]).sum(axis=2), axis=1)
     counts = np.bincount(nearest, minlength=3)
     assert (counts > 20).all(), counts
+
+def test_format_table_aligns_wide_layer_names(tmp_path):
+    """A Chinese layer name takes two terminal columns per character: the columns after it line up
+    with those of an ASCII name (the column of "segments" ends at the same terminal column)."""
+    from cadbridge.summary import _width
+
+    doc = new_doc(4)
+    msp = doc.modelspace()
+    msp.add_circle((0, 0), 40, dxfattribs={"layer": "种子轮"})
+    msp.add_line((0, 0), (10, 0), dxfattribs={"layer": "Wall"})
+    lines = format_table(summarize(cadbridge.load(save(doc, tmp_path)))).splitlines()
+    head = lines[1]
+    end = _width(head[:head.index("segments") + len("segments")])
+    for name in ("种子轮", "Wall"):
+        row = next(line for line in lines if line.startswith(name))
+        first_number = row[len(name):].split()[0]
+        cut = row.index(first_number, len(name)) + len(first_number)
+        assert _width(row[:cut]) == end, row
+    assert _width("种子轮") == 6 and _width("Straße") == 6
