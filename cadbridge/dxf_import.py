@@ -112,7 +112,7 @@ def load(path, units: str | None = None, *, spline_tol: float | None = None,
             raise CadError(f"{spath}: {name} must be a positive length in metres, got {val!r}")
 
     doc, warnings = _read(Path(path), spath)
-    insunits = doc.header.get("$INSUNITS", 0)
+    insunits = doc.header.get("$INSUNITS")  # None: not in the header (never in R12 files)
     factor, source_units, unit_warnings = resolve_units(insunits, units, spath)
     warnings.extend(unit_warnings)
 

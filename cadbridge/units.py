@@ -181,9 +181,9 @@ def resolve_units(insunits, units: str | None, path: str) -> tuple[float, str, l
             )
         return unit_factor_for_code(ucode), UNIT_CODES[ucode], warnings
     if code == 0:
-        raise CadError(
-            f"{path}: drawing has no units ($INSUNITS = 0); {_HOW}"
-        )
+        why = ("no $INSUNITS in its header (DXF R12 files never have one)" if insunits is None
+               else "$INSUNITS = 0")
+        raise CadError(f"{path}: drawing has no units ({why}); {_HOW}")
     if not file_known:
         raise CadError(
             f"{path}: $INSUNITS = {code} is not a length unit; {_HOW}"

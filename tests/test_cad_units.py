@@ -73,7 +73,8 @@ def test_unitless_drawing_is_refused(tmp_path, header):
     with pytest.raises(CadError) as exc:
         cadbridge.load(path)
     msg = str(exc.value)
-    assert msg == (f"{path}: drawing has no units ($INSUNITS = 0); "
+    why = "no $INSUNITS in its header (DXF R12 files never have one)" if header == "missing" else "$INSUNITS = 0"
+    assert msg == (f"{path}: drawing has no units ({why}); "
                    f"pass units= (mm|cm|m|in|ft): seedsim inspect --units mm, "
                    f"or [drawing] units = \"mm\" in the scene")
 
@@ -129,3 +130,16 @@ def test_factors_agree_with_ezdxf_conversion_factor():
         assert METRES_PER_UNIT[code] == pytest.approx(theirs, rel=rel), code
         checked += 1
     assert checked >= 18
+
+
+def test_an_r12_drawing_is_told_it_has_no_units_field(tmp_path):
+    """R12 has no $INSUNITS at all: the refusal says so instead of "$INSUNITS = 0"."""
+    import ezdxf
+
+    doc = ezdxf.new("R12")
+    doc.modelspace().add_line((0, 0), (3, 4), dxfattribs={"layer": "L"})
+    path = str(tmp_path / "r12.dxf")
+    doc.saveas(path)
+    with pytest.raises(CadError, match=r"no \$INSUNITS in its header \(DXF R12 files never have one\)"):
+        cadbridge.load(path)
+    assert cadbridge.load(path, units="mm").layer("L").length == pytest.approx(5e-3, rel=1e-12)
