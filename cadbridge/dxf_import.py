@@ -45,6 +45,7 @@ import numpy as np
 from cadbridge.chains import CHORD_TOL, GAP_TOL, NEAR_GAP_TOL, build_chains, chain_polygon
 from cadbridge.errors import CadError
 from cadbridge.primitives import (
+    ANGLE_TOL,
     TWO_PI,
     Arc,
     Drawing,
@@ -54,6 +55,7 @@ from cadbridge.primitives import (
     layer_key,
     make_arc,
     make_elliptic_arc,
+    normalize_span,
 )
 from cadbridge.units import resolve_units
 
@@ -290,6 +292,7 @@ class _Reader:
         self.shape_skips: dict[str, list[str]] = defaultdict(list)
         self.warnings: list[str] = []
         self._table_names = {}
+        self._degenerate_checked: set[str] = set()  # blocks cleared by _drop_degenerate_round
         for lay in doc.layers:
             name = _layer_text(lay.dxf.name)
             self._table_names.setdefault(layer_key(name), name)
@@ -553,6 +556,29 @@ class _Reader:
                 return True
         return False
 
+    def _drop_degenerate_round(self, name: str) -> None:
+        """Before block `name` is expanded with a non-uniform scale, remove (from this in-memory
+        copy of the drawing, with a warning each) its ARCs and CIRCLEs of zero radius or zero
+        span. ezdxf turns the others into ELLIPSEs, but drops a zero-radius one silently and makes
+        a zero-span ARC a whole ellipse: a closed wall the drawing does not have."""
+        if name in self._degenerate_checked:
+            return
+        self._degenerate_checked.add(name)
+        block = self.doc.blocks.get(name)
+        for child in list(block):
+            kind = child.dxftype()
+            if kind not in ("ARC", "CIRCLE"):
+                continue
+            where = f"{self.spath}: {kind} handle {child.dxf.get('handle', '?')} in block {name!r}"
+            if not (abs(float(child.dxf.radius)) * self.f > DEGENERATE_TOL):
+                self._warn(f"{where}: zero-radius {kind.lower()} skipped")
+            elif kind == "ARC" and _zero_span(math.radians(float(child.dxf.start_angle)),
+                                              math.radians(float(child.dxf.end_angle))):
+                self._warn(f"{where}: arc with zero span (start angle = end angle) skipped")
+            else:
+                continue
+            block.delete_entity(child)
+
     def _insert(self, e, layer, handle):
         if self.doc.blocks.get(e.dxf.name) is None:
             self._warn(f"{self._where('INSERT', handle)}: block {e.dxf.name!r} is not defined; "
@@ -560,6 +586,9 @@ class _Reader:
             self.skipped["INSERT"] += 1
             return
         self._check_nested(e, handle)
+        sx, sy = float(e.dxf.get("xscale", 1.0)), float(e.dxf.get("yscale", 1.0))
+        if abs(abs(sx) - abs(sy)) > 1e-9 * max(abs(sx), abs(sy)):
+            self._drop_degenerate_round(e.dxf.name)
         inserts = list(e.multi_insert()) if e.mcount > 1 else [e]
         for ins in inserts:
             for child in ins.virtual_entities():
@@ -648,6 +677,12 @@ def _nested_problem(sx: float, sy: float, child) -> str | None:
                                  and math.isclose(sy, 1.0, rel_tol=1e-9)):
         return f"an array (MINSERT) inside a block scaled or mirrored ({sx:g}, {sy:g})"
     return None
+
+
+def _zero_span(start: float, end: float) -> bool:
+    """True if the CCW angles [rad] span nothing (``make_arc`` would return None)."""
+    s0, s1 = normalize_span(start, end)
+    return s1 - s0 <= ANGLE_TOL
 
 
 def _bulge_arc(p0: np.ndarray, p1: np.ndarray, bulge: float, src: Source) -> Arc:

@@ -193,3 +193,29 @@ def test_a_nested_block_without_walls_is_not_refused(tmp_path):
     drawing = cadbridge.load(path)
     assert list(drawing.layers) == ["W"] and drawing.skipped == {"TEXT": 1}
 
+
+@pytest.mark.parametrize("scale", [(1, 1), (2, 1), (-1, 3)])
+def test_degenerate_round_entities_in_a_block_are_skipped_at_any_scale(tmp_path, scale):
+    """ezdxf turns a zero-span ARC of a non-uniformly scaled block into a whole ellipse and drops a
+    zero-radius CIRCLE silently; both are skipped with a warning, as at scale 1."""
+    doc = _doc()
+    block = doc.blocks.new("B")
+    block.add_arc((0, 0), 5, 10, 10, dxfattribs={"layer": "W"})
+    block.add_circle((3, 0), 0, dxfattribs={"layer": "W"})
+    block.add_arc((0, 0), 5, 0, 90, dxfattribs={"layer": "W"})
+    block.add_line((0, 0), (10, 0), dxfattribs={"layer": "W"})
+    doc.modelspace().add_blockref("B", (0, 0), dxfattribs={"xscale": scale[0], "yscale": scale[1]})
+    doc.modelspace().add_blockref("B", (100, 0))  # the same block at scale 1 after it
+    path = tmp_path / "degenerate.dxf"
+    doc.saveas(path)
+    drawing = cadbridge.load(path)
+    warnings = "\n".join(drawing.warnings)
+    assert "zero-radius circle skipped" in warnings and "arc with zero span" in warnings
+    layer = drawing.layer("W")
+    # each insert: the quarter arc (an ellipse when scaled unevenly) and the line, nothing else
+    assert len(layer.primitives) == 4
+    sx, sy = abs(scale[0]), abs(scale[1])
+    curved = sorted(p.length for p in layer.primitives if not hasattr(p, "p0"))
+    quarter = shapely.LineString([(5 * sx * math.cos(t), 5 * sy * math.sin(t))
+                                  for t in np.linspace(0, math.pi / 2, 20001)]).length
+    assert curved == pytest.approx(sorted([quarter * MM, 5 * math.pi / 2 * MM]), rel=1e-7)
