@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 __all__ = ["PipelineError", "RunOutcome", "run_scene", "build_report", "model_fingerprint",
-           "require_run_dir"]
+           "report_settings", "require_run_dir"]
 
 
 class PipelineError(ValueError):
@@ -174,6 +174,26 @@ class _Progress:
                          sps=steps / elapsed)
 
 
+def report_settings(info) -> dict:
+    """run.json's "report" block from a compiled scene's info: how the run is reported (forward
+    speed [km/h], cells per turn, wheel rpm, animation formats, sensor, standard, direction, flow
+    window [s]). None of it is in the model, so a finished run can be reported again under new
+    settings without running it again; `report` and `compare` read them from run.json. The values
+    are as run.json holds them (``reports.run_io.to_jsonable``), so that they compare equal."""
+    from reports.run_io import to_jsonable
+
+    return to_jsonable({
+        "forward_speed_kmh": info.get("forward_speed_kmh"),
+        "cells": info.get("cells"),
+        "wheel_rpm": info.get("wheel_rpm"),
+        "formats": list(info.get("formats", ("mp4", "gif"))),
+        "sensor": info.get("report_sensor"),
+        "standard": info.get("standard"),
+        "direction": info.get("direction", "down"),
+        "flow_window": info.get("flow_window"),
+    })
+
+
 def _writer_meta(scene, info, model, scene_path: Path | None, overrides: dict) -> dict:
     return {
         "status": "running",
@@ -189,16 +209,7 @@ def _writer_meta(scene, info, model, scene_path: Path | None, overrides: dict) -
         "n_seeds": int(model.n_particles),
         "model_sha256": model_fingerprint(model),
         "warnings": list(info.get("warnings", ())),
-        "report": {
-            "forward_speed_kmh": info.get("forward_speed_kmh"),
-            "cells": info.get("cells"),
-            "wheel_rpm": info.get("wheel_rpm"),
-            "formats": list(info.get("formats", ("mp4", "gif"))),
-            "sensor": info.get("report_sensor"),
-            "standard": info.get("standard"),
-            "direction": info.get("direction", "down"),
-            "flow_window": info.get("flow_window"),
-        },
+        "report": report_settings(info),
         "machine": {"cpus": os.cpu_count(), "platform": platform.platform()},
     }
 
@@ -273,6 +284,7 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
         if resume_state is None:
             raise PipelineError(f"{run_dir}: no checkpoint.npz to resume from")
         writer = RunWriter.reopen(run_dir)
+        writer.update(report=report_settings(info))  # the scene's report settings as they are now
         _drop_report_files(run_dir)  # they describe the run as it was when it stopped
     else:
         if scene_path is None:

@@ -33,7 +33,9 @@ the others. A variant whose run directory says `finished` is not rerun as long a
 one the sweep would run now (the fingerprint that `run_scene(resume=...)` checks,
 `pipeline.model_fingerprints`), and an interrupted one is resumed on the same condition; a run of
 another model (the base scene, the variant's settings or its drawing changed since) is replaced by
-a new run from the start, and its result says why. One comparison report closes the sweep.
+a new run from the start, and its result says why. A kept run whose report settings changed
+(`[report]`: forward speed, cells, standard, ...; not part of the model) gets them in its run.json
+and its report written again, without running it again. One comparison report closes the sweep.
 """
 
 from __future__ import annotations
@@ -311,9 +313,10 @@ def _first_difference(old, new, path: str = "") -> str | None:
     return f"{path}: {_show(old)} -> {_show(new)}"
 
 
-def _model_changed(base: str, overrides: dict, meta: dict, since: str) -> str | None:
+def _model_changed(base: str, overrides: dict, meta: dict, since: str) -> tuple[str | None, dict]:
     """Why the model of a run directory (its run.json ``meta``) is not the one ``base`` with
-    ``overrides`` compiles to now; None when it is. The test is the pipeline's own for
+    ``overrides`` compiles to now (None when it is), and the compile's info (its report settings:
+    `pipeline.report_settings`). The test is the pipeline's own for
     ``run_scene(resume=...)``: the run's ``model_sha256`` among `pipeline.model_fingerprints` of the
     model compiled now (`pipeline._compile`, as `run_scene` compiles). The reason names the first
     scene key that differs: one the scene file or the variant sets, else one the modeler derived
@@ -322,7 +325,7 @@ def _model_changed(base: str, overrides: dict, meta: dict, since: str) -> str | 
 
     _, model, info = pipeline._compile(Path(base), overrides)
     if meta.get("model_sha256") in pipeline.model_fingerprints(model):
-        return None
+        return None, info
     old = meta.get("scene") or {}
     now = json.loads(json.dumps(info["scene_dict"], default=str))
     given = _first_difference({k: v for k, v in old.items() if k != "resolved"},
@@ -333,10 +336,29 @@ def _model_changed(base: str, overrides: dict, meta: dict, since: str) -> str | 
         mine = any(key == k or key.startswith(f"{k}.") for k in {*was, *set_now}
                    if was.get(k) != set_now.get(k))
         who = "the variant's settings" if mine else "the scene"
-        return f"{who} changed since it {since} ({given})"
+        return f"{who} changed since it {since} ({given})", info
     derived = _first_difference(old, now)
     return (f"the drawing or the model built from the scene changed since it {since}"
-            + (f" ({derived})" if derived else ""))
+            + (f" ({derived})" if derived else "")), info
+
+
+def _rereport(run_path: Path, meta: dict, info: dict, report: bool) -> str | None:
+    """A finished run kept by the sweep whose report settings (`pipeline.report_settings`: forward
+    speed, cells, standard, ...) are no longer the scene's: run.json gets the new ones (the
+    comparison reads them there) and, with ``report``, its report is written again; no simulation.
+    Returns what changed, or None when nothing did."""
+    from reports.run_io import write_json_atomic
+    from seedsim import pipeline
+
+    now = pipeline.report_settings(info)
+    diff = _first_difference(meta.get("report") or {}, now, "report")
+    if diff is None:
+        return None
+    meta["report"] = now
+    write_json_atomic(run_path / "run.json", meta)
+    if report:
+        pipeline.build_report(run_path)
+    return diff
 
 
 def run_variant(base: str, variant: Variant, run_dir: str, max_steps=None, report=True) -> VariantResult:
@@ -372,13 +394,17 @@ def run_variant(base: str, variant: Variant, run_dir: str, max_steps=None, repor
                 why = (f"it stopped at t = {float(meta.get('t_end') or 0.0):.6g} s (an earlier "
                        f"--max-steps); rerun")
             elif status == "finished":
-                changed = _model_changed(base, overrides, meta, "ran")
+                changed, info = _model_changed(base, overrides, meta, "ran")
                 if changed is None:
-                    return VariantResult(variant.name, "finished", "already finished; not rerun",
-                                         str(run_path), 0.0)
+                    told = _rereport(run_path, meta, info, report)
+                    note = ("already finished; not rerun" if told is None else
+                            f"already finished; not rerun; report settings changed ({told}), "
+                            f"{'report written again' if report else 'run.json updated'}")
+                    return VariantResult(variant.name, "finished", note, str(run_path),
+                                         time.perf_counter() - t0 if told else 0.0)
                 why = f"{changed}; rerun"
             elif status == "interrupted" and (run_path / "checkpoint.npz").exists():
-                changed = _model_changed(base, overrides, meta, "started")
+                changed, _ = _model_changed(base, overrides, meta, "started")
                 if changed is None:
                     out = pipeline.run_scene(None, resume=run_path, max_steps=max_steps,
                                              report=report, quiet=True)

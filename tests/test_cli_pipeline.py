@@ -244,9 +244,13 @@ def test_interrupt_and_resume_give_the_uninterrupted_result(tmp_path):
     assert (out / "stats.json").exists() and not list(out.glob("animation*"))
     assert "Not rendered for an interrupted run" in (out / "report.html").read_text()
 
+    # a report setting edited meanwhile (not in the model): the resumed run takes it
+    assert meta["report"]["forward_speed_kmh"] == 8.0
+    scene.write_text(scene.read_text().replace("forward_speed_kmh = 8.0", "forward_speed_kmh = 6.0"))
     r = seedsim("run", "--resume", out, "-q", "--no-report")
     assert r.returncode == 0, r.stderr
-    assert json.loads((out / "run.json").read_text())["status"] == "finished"
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["status"] == "finished" and meta["report"]["forward_speed_kmh"] == 6.0
     # the interrupted run's statistics and report described it as it was: gone, not stale
     assert not (out / "stats.json").exists() and not (out / "report.html").exists()
     a, ta = _final_state(ref)

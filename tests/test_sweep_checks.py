@@ -107,6 +107,37 @@ def test_an_edited_base_scene_reruns_every_variant(tmp_path):
         assert meta["scene"]["feeds"][0]["count"] == 6
 
 
+def test_a_changed_report_setting_reports_a_kept_run_again_without_rerunning_it(tmp_path):
+    """The forward speed is not in the model: the finished run is kept (its trajectory untouched),
+    run.json takes the new speed, the report and the comparison are recomputed with it (the
+    theoretical spacing Xr = v / (rpm/60 cells) halves with the speed)."""
+    tiny_scene(tmp_path)
+    sw = rpm_sweep(tmp_path, seeds="")
+    out = tmp_path / "sw"
+    r = seedsim("sweep", sw, "-o", out, "-j", 1)
+    assert r.returncode == 0, r.stdout + r.stderr
+    run = out / "rpm20"
+    h5 = (run / "trajectory.h5").stat().st_mtime_ns
+    xr_before = json.loads((run / "stats.json").read_text())["xr_m"]
+    cmp_before = {row["label"]: row for row in
+                  json.loads((out / "comparison" / "comparison.json").read_text())["runs"]}
+    sw.write_text(sw.read_text().replace('{ "parts.wheel.motion.rpm" = 20.0 }',
+                                         '{ "parts.wheel.motion.rpm" = 20.0, "report.forward_speed_kmh" = 4.0 }'))
+    r = seedsim("sweep", sw, "-o", out, "-j", 1)
+    assert r.returncode == 0, r.stdout + r.stderr
+    res = results(out)
+    assert res["rpm20"]["message"] == ("already finished; not rerun; report settings changed "
+                                       "(report.forward_speed_kmh: 8.0 -> 4.0), report written again")
+    assert res["rpm40"]["message"] == "already finished; not rerun"
+    assert (run / "trajectory.h5").stat().st_mtime_ns == h5
+    assert run_json(run)["report"]["forward_speed_kmh"] == 4.0
+    assert json.loads((run / "stats.json").read_text())["xr_m"] == pytest.approx(0.5 * xr_before, rel=1e-12)
+    cmp_after = {row["label"]: row for row in
+                 json.loads((out / "comparison" / "comparison.json").read_text())["runs"]}
+    assert cmp_after["rpm20"]["xr_m"] == pytest.approx(0.5 * cmp_before["rpm20"]["xr_m"], rel=1e-12)
+    assert cmp_after["rpm40"]["xr_m"] == cmp_before["rpm40"]["xr_m"]
+
+
 def test_a_run_cut_short_by_max_steps_is_rerun_by_a_full_sweep(tmp_path):
     """A smoke test of a sweep (--max-steps) leaves "finished" runs that stopped early; the full
     sweep after it must not take them for results."""
