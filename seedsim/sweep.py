@@ -433,6 +433,20 @@ def _init_worker() -> None:
     os.environ.setdefault("MPLBACKEND", "Agg")
 
 
+def _connect(scheduler: str):
+    """A Dask client of the scheduler at `scheduler`, or SweepError in one line after
+    ``SCHEDULER_TIMEOUT_S`` when there is none."""
+    from dask.distributed import Client
+
+    try:
+        return Client(scheduler, timeout=SCHEDULER_TIMEOUT_S)
+    except (OSError, ValueError, TypeError) as exc:  # no scheduler there, or not an address
+        msg = " ".join(str(exc).split()) or type(exc).__name__
+        raise SweepError(f"--scheduler {scheduler}: cannot connect to a Dask scheduler "
+                         f"({msg}); expected the address it prints, e.g. "
+                         f"tcp://host:8786") from None
+
+
 def run_sweep(sweep_file, *, out=None, workers=None, scheduler=None, max_steps=None, report=True,
               quiet=False) -> SweepSummary:
     """Run every variant of a sweep file and write the comparison report.
@@ -445,6 +459,7 @@ def run_sweep(sweep_file, *, out=None, workers=None, scheduler=None, max_steps=N
         raise SweepError(f"--workers/-j: expected a whole number >= 1, got {workers!r}")
     base, name, variants, file_workers = load_sweep(sweep_file)
     check_variants(sweep_file, base, variants)
+    client = _connect(scheduler) if scheduler else None  # before anything is written
     sweep_dir = Path(out) if out else Path("runs") / name
     sweep_dir.mkdir(parents=True, exist_ok=True)
     (sweep_dir / "sweep.json").write_text(json.dumps({
@@ -458,16 +473,9 @@ def run_sweep(sweep_file, *, out=None, workers=None, scheduler=None, max_steps=N
         if not quiet:
             print(f"[{len(results)}/{len(jobs)}] {r.name}: {r.status} {r.message}", flush=True)
 
-    if scheduler:
-        from dask.distributed import Client, as_completed as dask_completed
+    if client is not None:
+        from dask.distributed import as_completed as dask_completed
 
-        try:
-            client = Client(scheduler, timeout=SCHEDULER_TIMEOUT_S)
-        except (OSError, ValueError, TypeError) as exc:  # no scheduler there, or not an address
-            msg = " ".join(str(exc).split()) or type(exc).__name__
-            raise SweepError(f"--scheduler {scheduler}: cannot connect to a Dask scheduler "
-                             f"({msg}); expected the address it prints, e.g. "
-                             f"tcp://host:8786") from None
         with client:
             futs = [client.submit(run_variant, str(base), v, d, max_steps, report, pure=False,
                                   key=f"seedsim-{name}-{v.name}") for v, d in jobs]

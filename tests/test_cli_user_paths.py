@@ -209,6 +209,7 @@ def test_export_and_sweep_refuse_before_they_write(tmp_path):
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(
         "seedsim: error: --scheduler notanaddress: cannot connect to a Dask scheduler"), r.stderr
+    assert not (tmp_path / "sw").exists()  # nothing written for a sweep that could not start
 
 
 def test_the_readme_scene_runs_as_written(tmp_path):
