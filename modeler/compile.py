@@ -67,6 +67,43 @@ def _region_wall_warnings(scene: Scene, label: str) -> list:
     return out
 
 
+def _part_gap_warnings(scene: Scene, label: str) -> list:
+    """An open chain end of one layer of a part that nearly meets another layer of the same part:
+    farther than the drawing's gap tolerance (so the two are not joined) but within its near-gap
+    tolerance (`cadbridge.NEAR_GAP_TOL`, 0.5 mm). The drawing reports such gaps inside a layer; a
+    part drawn on several layers (housing, hopper, brush) has them where its layers meet, as a
+    T-junction drawn short or an end snapped to the wrong point. One warning per end, the nearest
+    layer named."""
+    import shapely
+
+    from cadbridge.chains import GAP_TOL, NEAR_GAP_TOL
+
+    out = []
+    for pname, lnames in scene.part_layers.items():
+        if len(lnames) < 2:
+            continue
+        layers = {n: scene.drawing.layer(n) for n in lnames}
+        geoms = {}
+        for n, lay in layers.items():
+            lines = [shapely.LineString(c.points(1e-6)) for c in [*lay.chains, *lay.closed_chains]]
+            geoms[n] = shapely.MultiLineString(lines) if lines else None
+        for n, lay in layers.items():
+            for chain in lay.chains:
+                for end, prim in ((chain.start_point, chain.primitives[0]),
+                                  (chain.end_point, chain.primitives[-1])):
+                    pt = shapely.Point(float(end[0]), float(end[1]))
+                    near = [(g.distance(pt), m) for m, g in geoms.items() if m != n and g is not None]
+                    if not near:
+                        continue
+                    d, m = min(near)
+                    if GAP_TOL < d <= NEAR_GAP_TOL:
+                        out.append(f"{label}: parts.{pname}: layer {n} ends {d * 1e3:.3g} mm from "
+                                   f"layer {m} at ({end[0] * 1e3:.6g}, {end[1] * 1e3:.6g}) mm "
+                                   f"(handle {prim.source.handle}), not joined; join them in "
+                                   f"the drawing if they should meet")
+    return out
+
+
 def _walls(scene: Scene, mat_index: dict):
     from solver.model import WALL_ARC, WALL_ELLIPSE_ARC, WALL_SEGMENT
 
@@ -303,7 +340,8 @@ def compile_scene(scene: Scene):
     wall_kind, wall_params, wall_part, wall_material, prims_by_part = _walls(scene, mat_index)
     part_motion, part_center, part_t, part_omega, part_vel = _parts(scene, prims_by_part)
 
-    warnings = list(scene.drawing.warnings) + _region_wall_warnings(scene, label)
+    warnings = (list(scene.drawing.warnings) + _region_wall_warnings(scene, label)
+                + _part_gap_warnings(scene, label))
     # domain (before the feeds: a region outside it is the mistake to name, not its capacity)
     every = [p for layer in scene.drawing.layers.values() for p in layer_primitives(layer)]
     if spec.domain.box is not None:

@@ -318,3 +318,31 @@ def test_auto_dt_respects_the_area_law_stiffness():
     assert area.dt == pytest.approx(stable_dt(area.shape, area.mass, area.inertia, k_area,
                                               safety=AUTO_SAFETY))
     assert area.dt < lin.dt
+
+
+def test_layers_of_one_part_that_nearly_meet_are_a_warning(tmp_path):
+    """A BAFFLE line drawn 0.2 mm short of the hopper wall (a T-junction of two layers of the
+    housing part) is named; one ending on the hopper's end, and the wheel's clearance to the
+    housing (another part), are not."""
+    path = make_scene(tmp_path)
+    doc = ezdxf.readfile(tmp_path / "meter.dxf")
+    msp = doc.modelspace()
+    cx, cy = CENTER
+    a, b = np.array([cx - 70, cy + 130]), np.array([cx - 25, cy + 62])  # the left hopper line
+    t = (b - a) / np.linalg.norm(b - a)
+    n = np.array([t[1], -t[0]])  # its left-hand side, away from the fill region
+    mid = 0.5 * (a + b)
+    short = msp.add_line(tuple(mid + 0.2 * n), tuple(mid + 20 * n), dxfattribs={"layer": "BAFFLE"})
+    msp.add_line(tuple(b), tuple(b + (-10.0, 0.0)), dxfattribs={"layer": "BAFFLE"})
+    doc.saveas(tmp_path / "meter.dxf")
+    scene = load_scene(path)
+    _, info = compile_scene(scene)
+    gaps = [w for w in info.warnings if "not joined" in w]
+    end = (mid + 0.2 * n)
+    assert gaps == [f"{scene.label}: parts.housing: layer BAFFLE ends 0.2 mm from layer HOPPER at "
+                    f"({end[0]:.6g}, {end[1]:.6g}) mm (handle {short.dxf.handle}), not joined; join "
+                    f"them in the drawing if they should meet"]
+    # the base meter has none
+    (tmp_path / "base").mkdir()
+    _, base = compiled(tmp_path / "base")
+    assert not [w for w in base.warnings if "not joined" in w]
