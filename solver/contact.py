@@ -1236,7 +1236,7 @@ def _crossings_from_seed(t0, f0, df0, d2f0, xi, yi, ci, si, Ai, Bi, n1i, n2i, k1
     return ta, tb, True, ax, ay, bx, by, tax, tay, gax, gay, tbx, tby, gbx, gby, h1 and h2
 
 
-@njit(cache=CACHE, fastmath=FASTMATH)
+@njit(cache=CACHE, fastmath=FASTMATH, inline="always")
 def _newton_cross(px, py, xi, yi, ci, si, iAi, iBi, n1i, n2i, xj, yj, cj, sj, iAj, iBj, n1j, n2j, tol, scale):
     """Plain 2x2 Newton on (F_i, F_j) = 0 in world coordinates from a previous crossing (warm start).
 
@@ -1275,7 +1275,7 @@ def _newton_cross(px, py, xi, yi, ci, si, iAi, iBi, n1i, n2i, xj, yj, cj, sj, iA
     return False, px, py, 0.0
 
 
-@njit(cache=CACHE, fastmath=FASTMATH)
+@njit(cache=CACHE, fastmath=FASTMATH, inline="always")
 def _ray_newton(mx, my, ux, uy, xc, yc, c, s, iA, iB, n1, n2, s0, tol, scale):
     """Warm ``_ray_root``: plain Newton on f(s) = F(m + s u) from the last step's s0, no bracket and
     no test of m first (from a start this close Halley's extra terms cost more than they save:
@@ -1300,7 +1300,7 @@ def _ray_newton(mx, my, ux, uy, xc, yc, c, s, iA, iB, n1, n2, s0, tol, scale):
     return x, False
 
 
-@njit(cache=CACHE, fastmath=FASTMATH)
+@njit(cache=CACHE, fastmath=FASTMATH, inline="always")
 def _warm_chord(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, tol, max_iter, warm):
     """The chord geometry from the last step's crossings (``W_CHORD`` data), no chart, no trig.
 
@@ -1347,7 +1347,7 @@ def _warm_chord(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n
     return 1, sc + sd, nx, ny, mx, my
 
 
-@njit(cache=CACHE, fastmath=FASTMATH)
+@njit(cache=CACHE, fastmath=FASTMATH, inline="always")
 def _warm_predict(warm, flags):
     """The warm start's A, B (i's local frame) [m] and s_C, s_D [m] for this call: the last solve's
     (``warm[4:10]``), extrapolated through the two before it when they are kept (``W_HIST2``:
@@ -1363,7 +1363,7 @@ def _warm_predict(warm, flags):
     return warm[4], warm[5], warm[6], warm[7], warm[8], warm[9]
 
 
-@njit(cache=CACHE, fastmath=FASTMATH)
+@njit(cache=CACHE, fastmath=FASTMATH, inline="always")
 def _store_chord(warm, ax, ay, bx, by, sc, sd, xi, yi, ci, si, keep_history):
     """Keep the crossings (in i's local frame) and the bisector distances for the next warm start.
     keep_history (a warm solve): the chord it replaces, and the one before, move to the history
@@ -1766,7 +1766,7 @@ def _pp_contact(xi, yi, thi, Ai, Bi, n1i, n2i, xj, yj, thj, Aj, Bj, n1j, n2j, me
                           method_id, tol, max_iter, warm)
 
 
-@njit(cache=CACHE, fastmath=FASTMATH)
+@njit(cache=CACHE, fastmath=FASTMATH, inline="always")
 def _pp_warm(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj, n1j, n2j, method_id, tol, max_iter,
              warm):
     """The warm-start part of ``_pp_contact_cs`` on its own (a small kernel: the engine calls it
