@@ -584,6 +584,21 @@ def _conic_seed(A, B, n1, n2, cx, cy, k00, k01, k10, k11, rho, rbm, inside, psi0
         off_x = qx
         off_y = qy
     periodic = rbm >= rho
+    if not periodic and not have_off:
+        # apart certificates from a coarse scan of the cone first (five directions, psi0 and its
+        # ends and middles; the bounds of the full scan below): most wall candidates are apart
+        half = min(1.05 * math.asin(rbm / rho), math.pi)
+        f_max = f
+        for k in (-2, -1, 1, 2):
+            fk, qkx, qky = _conic_f(psi0 + 0.5 * k * half, A, B, n1, n2, cx, cy, k00, k01, k10, k11)
+            if _wrong_side(qkx, qky, inside):
+                break  # the full scan decides
+            if not inside and fk < -1.0:
+                return False, 0.0, 0.0
+            f_max = max(f_max, fk)
+        else:
+            if inside and f_max < (1.0 - 1e-12) * (1.0 - 0.03125 * half * half):
+                return False, 0.0, 0.0
     if periodic:
         nscan = WALL_SCAN
         step = _TWO_PI / nscan
@@ -602,6 +617,7 @@ def _conic_seed(A, B, n1, n2, cx, cy, k00, k01, k10, k11, rho, rbm, inside, psi0
     b2f = 1e300
     b2 = psi0
     kend = nscan + 2 if periodic else nscan + 1
+    f_raw_max = -1e300
     for k in range(kend):
         psi = start + step * k
         if k < nscan:
@@ -613,6 +629,11 @@ def _conic_seed(A, B, n1, n2, cx, cy, k00, k01, k10, k11, rho, rbm, inside, psi0
                     have_off = True
                     off_x = qx
                     off_y = qy
+            if not inside and f < -1.0 and not have_off:
+                # outside: every mapped particle point x has x.d <= f < -1, so |x| > 1: the particle
+                # is wholly outside the conic (a separating tangent line), apart
+                return False, 0.0, 0.0
+            f_raw_max = max(f_raw_max, f)
             f *= sgn
         elif not periodic:
             f = 1e300
@@ -636,6 +657,14 @@ def _conic_seed(A, B, n1, n2, cx, cy, k00, k01, k10, k11, rho, rbm, inside, psi0
                 b2 = pk
         f_prev2 = f_prev
         f_prev = f
+    if inside and not periodic and not have_off:
+        # inside: the largest |x| over the mapped particle is max_psi H(psi) (H its support function
+        # about the conic centre), reached at a psi* in the scanned cone, within step / 2 of a
+        # sample. H + H'' = rho_c >= 0 (the radius of curvature, any convex set) gives
+        # H'' >= -H >= -H(psi*), so H(psi*) <= H(sample) / (1 - (step / 2)^2 / 2): below 1, the
+        # particle is wholly inside the conic, apart, with no minimisation
+        if f_raw_max < (1.0 - 1e-12) * (1.0 - 0.125 * step * step):
+            return False, 0.0, 0.0
     for j in range(2):
         if j == 0:
             cen = b1
@@ -746,6 +775,33 @@ def _march(cx, cy, Mx, My, mx, my, A, B, n1, n2, u_in, sgn, lim, h0, u_first, xt
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
+def _beyond_arc_ends(A, B, n1, n2, cx, cy, Mx, My, mx, my, a0, a1):
+    """True if the particle (at the origin, unrotated) lies wholly beyond one end of a circular arc
+    c + M cos u + m sin u, u in [a0, a1], a1 - a0 < pi: past the line through the centre and the
+    end, on the side away from the arc (a separating line, one support value per end). The arc
+    lies where (x - c).t0 >= 0, t0 = dx/du at a0 ((x - c).t0 = r^2 sin(u - a0)), and where
+    (x - c).t1 <= 0 at a1; a particle with max (x - c).t0 < 0 or min (x - c).t1 > 0 misses it.
+    Catches a seed beside a short arc (a rim arc between two cells) whose circle it overlaps, which
+    the angular test with the bounding circle leaves open."""
+    for end in range(2):
+        a = a0 if end == 0 else a1
+        ca = math.cos(a)
+        sa = math.sin(a)
+        tx = -Mx * sa + mx * ca
+        ty = -My * sa + my * ca
+        tl = math.sqrt(tx * tx + ty * ty)
+        if tl <= 0.0:
+            return False
+        ct = -(cx * tx + cy * ty)  # (0 - c).t
+        if end == 0:
+            if ct + tl * _support_local(A, B, n1, n2, tx / tl, ty / tl)[2] < 0.0:
+                return True
+        elif ct - tl * _support_local(A, B, n1, n2, -tx / tl, -ty / tl)[2] > 0.0:
+            return True
+    return False
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
 def _conic_local(A, B, n1, n2, cx, cy, Mx, My, mx, my, a0, a1, disc, circle, tol, max_iter, warm):
     """Arc contact in the particle frame: conic c + M cos u + m sin u, span a0 -> a1 CCW."""
     det = Mx * my - mx * My
@@ -822,9 +878,11 @@ def _conic_local(A, B, n1, n2, cx, cy, Mx, My, mx, my, a0, a1, disc, circle, tol
         if circle:
             # support-function certificate, one support value: with d = centre - circle centre and
             # q = p - centre, |p - c|^2 = |d|^2 + 2 d.q + |q|^2, d.q <= |d| h(u) (u = d / |d|) and
-            # |q| <= rb: inside, max |p - c| <= sqrt(|d|^2 + 2 |d| h(u) + rb^2) < r means apart;
-            # outside, min |p - c| >= sqrt(|d|^2 - 2 |d| h(-u)) > r means apart. Nearly exact for a
-            # seed by a large drum or wheel (error ~ rb^2 / 2|d|), where the bounding circle is not.
+            # |q| <= rb: inside, max |p - c| <= sqrt(|d|^2 + 2 |d| h(u) + rb^2) < r means apart
+            # (error ~ rb^2 / 2|d| for a seed in a large drum; `_conic_seed`'s scan bound is
+            # tighter); outside, every p has (p - c).u >= |d| - h(-u), so |d| - h(-u) > r means
+            # apart (the separating axis along the centre line: exact when the nearest point lies
+            # on it).
             dcen = math.sqrt(cx * cx + cy * cy)
             r2 = abs(det)
             if dcen > 0.0:
@@ -835,7 +893,7 @@ def _conic_local(A, B, n1, n2, cx, cy, Mx, My, mx, my, a0, a1, disc, circle, tol
                         return 0, 0.0, 0.0, 0.0, 0.0, 0.0
                 else:
                     h = _support_local(A, B, n1, n2, cx / dcen, cy / dcen)[2]
-                    if dcen * dcen - 2.0 * dcen * h > r2:
+                    if dcen - h > math.sqrt(r2):
                         warm[2] = 0.0
                         return 0, 0.0, 0.0, 0.0, 0.0, 0.0
             # angular certificate for a short arc (a cell's rounded edge): seen from the circle's
@@ -849,6 +907,9 @@ def _conic_local(A, B, n1, n2, cx, cy, Mx, My, mx, my, a0, a1, disc, circle, tol
                 if rel > span:
                     gap = min(rel - span, _TWO_PI - rel)
                     if gap > math.asin(rb / dcen) * (1.0 + 1e-9) + 1e-12:
+                        warm[2] = 0.0
+                        return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+                    if span < math.pi and _beyond_arc_ends(A, B, n1, n2, cx, cy, Mx, My, mx, my, a0, a1):
                         warm[2] = 0.0
                         return 0, 0.0, 0.0, 0.0, 0.0, 0.0
         found = False

@@ -18,7 +18,7 @@ import pytest
 import shapely
 from shapely.geometry import LineString, Point
 
-from naive import dense_support, implicit, polygon
+from naive import dense_support, implicit, polygon, polygon_points
 from solver.model import WALL_ARC, WALL_ELLIPSE_ARC, WALL_SEGMENT
 from solver.walls import _wall_bbox, _wall_contact, wall_bbox, wall_contact_batch
 
@@ -727,3 +727,70 @@ def test_long_seed_near_a_small_arcs_centre_finds_the_region_on_the_span():
         assert ok.all() and (ov > 3e-4).all(), ov
         assert np.all(np.abs(np.diff(ov)) < 0.02 * ov[1:]), ov
         assert (pt[:, 0] > 0.0).all()  # the lower-right side, on the span
+
+
+def _arc_gap(poly, R, a0, span):
+    """Distance [m] between a polygon and the arc of radius R about the origin, CCW from a0 by span,
+    that it does not cross: the least of its vertices' distances to the arc, the arc's ends'
+    distances to its edges, and the edges' distances to the circle where their nearest point to the
+    centre is on the span (every pair of closest points is one of these)."""
+    v = np.asarray(poly.exterior.coords)[:-1]
+    w = np.roll(v, -1, axis=0)
+
+    def on_span(p):
+        return np.mod(np.arctan2(p[:, 1], p[:, 0]) - a0, 2 * np.pi) <= span
+
+    def to_arc(p):
+        ends = np.array([[R * np.cos(a0), R * np.sin(a0)], [R * np.cos(a0 + span), R * np.sin(a0 + span)]])
+        d_end = np.min(np.linalg.norm(p[:, None, :] - ends[None], axis=2), axis=1)
+        return np.where(on_span(p), np.abs(np.linalg.norm(p, axis=1) - R), d_end)
+
+    e = w - v
+    t = np.clip(-np.sum(v * e, axis=1) / np.sum(e * e, axis=1), 0.0, 1.0)
+    foot = v + t[:, None] * e  # each edge's nearest point to the centre
+    edge = np.where(on_span(foot), np.abs(np.linalg.norm(foot, axis=1) - R), np.inf)
+    ends = shapely.points([[R * np.cos(a0), R * np.sin(a0)], [R * np.cos(a0 + span), R * np.sin(a0 + span)]])
+    return float(min(to_arc(v).min(), edge.min(), shapely.distance(poly.exterior, ends).min()))
+
+
+def test_apart_certificates_never_hide_a_contact():
+    """The cheap apart tests of circular arcs (the support value along the centre line, the scanned
+    cone's bound, a separating line through an end of a short arc) decide most wall candidates of a
+    seed meter; none may call a real contact apart. Seeded random seeds by a drum (inside), a wheel
+    (outside) and a 0.8 mm fillet, on whole circles and short spans placed round the seed, gaps
+    and overlaps up to a third of the size: the kernel's contact / no contact against the dense
+    polygon and arc polyline (decided where the reference is clear by 1e-6 of the size)."""
+    rng = np.random.default_rng(11)
+    decided = {"apart": 0, "contact": 0}
+    for k in range(360):
+        shape = SHAPES[k % len(SHAPES)]
+        A, B = shape[:2]
+        size = max(A, B)
+        R, inside = [(60e-3, True), (40e-3, False), (0.8e-3, False)][(k // len(SHAPES)) % 3]
+        th = rng.uniform(0, 2 * np.pi)
+        phi = rng.uniform(0, 2 * np.pi)
+        # the seed moved along the radius until its farthest (inside) or nearest (outside) point
+        # is delta past the circle: shallow contacts and near misses, tips off the centre line
+        delta = 10 ** rng.uniform(-5, -1) * size * (1 if rng.random() < 0.5 else -1)
+        d = R + (-1 if inside else 1) * size
+        for _ in range(6):
+            r = np.linalg.norm(polygon_points(shape, (d * math.cos(phi), d * math.sin(phi), th), 1024), axis=1)
+            d += (R + delta - r.max()) if inside else (R - delta - r.min())
+        pose = np.array([d * math.cos(phi), d * math.sin(phi), th])
+        span = [2 * math.pi, 0.3, 0.05][k % 3] if R > 1e-3 else [2 * math.pi, 1.5, 0.5][k % 3]
+        a0 = phi + rng.uniform(-1.5, 0.5) * min(span, 0.6)
+        params = np.array([0.0, 0.0, R, a0, a0 + span, 0, 0, 0])
+        ov, _, _, ok = wall_contact_batch(pose, np.asarray(shape, float), WALL_ARC, params)
+        assert ok.all()
+        u = np.linspace(a0, a0 + span, 4001 if span < 1 else 16001)
+        x, y = R * np.cos(u), R * np.sin(u)
+        poly = _polygon(shape, pose)
+        deep = shapely.contains_xy(poly.buffer(-1e-6 * size), x, y).any()  # the arc enters by more
+        gap = 0.0 if poly.intersects(LineString(np.column_stack([x, y]))) else _arc_gap(poly, R, a0, span)
+        if gap > 1e-6 * size:
+            assert ov[0] == 0.0, (k, shape, R, inside, span, gap)
+            decided["apart"] += 1
+        elif deep:
+            assert ov[0] > 0.0, (k, shape, R, inside, span)
+            decided["contact"] += 1
+    assert min(decided.values()) >= 60, decided
