@@ -154,7 +154,8 @@ def run(
                                              help="Override a scene value: KEY=VALUE (dotted key)."),
     resume: Optional[Path] = typer.Option(None, "--resume",
                                           help="Continue an interrupted run directory."),
-    overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing run directory."),
+    overwrite: bool = typer.Option(False, "--overwrite",
+                                   help="Replace an existing run directory (only a run directory: it holds run.json)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
     """Run a scene: compile it, simulate, write the run directory and its report."""
@@ -162,6 +163,14 @@ def run(
 
     if resume is None and scene is None:
         raise _fail("give a SCENE file, or --resume RUN_DIR")
+    if resume is not None:
+        given = [name for name, value in (("a SCENE file", scene is not None), ("--out", out is not None),
+                                          ("--duration", duration is not None), ("--seed", seed is not None),
+                                          ("--set", bool(sets)), ("--no-output", no_output),
+                                          ("--overwrite", overwrite)) if value]
+        if given:
+            raise _fail(f"--resume {resume}: a resumed run continues as it was started, with its own "
+                        f"scene, settings and directory; it takes no {', '.join(given)}")
     overrides = _parse_sets(sets)
     if seed is not None:
         overrides["run.seed"] = seed

@@ -253,8 +253,10 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
         max_steps: stop after this many steps (the run is then "finished" early, and says so).
         report: build stats, plots, animations and report.html afterwards.
         quiet: no progress bar.
-        resume: an interrupted run directory to continue.
-        overwrite: replace an existing `out` directory.
+        resume: an interrupted run directory to continue (with its own scene and overrides; not with
+            keep=False).
+        overwrite: replace an existing `out` run directory (one holding run.json; any other folder is
+            refused, as is one holding the scene file).
         keep: False runs in a temporary directory that is deleted afterwards (smoke tests).
         warn: print the drawing's and the scene's warnings to stderr (default: unless quiet);
             they are in run.json "warnings" and the report either way.
@@ -265,7 +267,11 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
     overrides = dict(overrides or {})
     warn = (not quiet) if warn is None else bool(warn)
     resume_state = None
+    tmp_root = None  # the temporary directory of a keep=False run: the only thing ever removed here
     if resume is not None:
+        if not keep:
+            raise PipelineError(f"{resume}: a resumed run continues its own directory; it cannot be "
+                                f"run in a temporary one (--no-output)")
         run_dir = require_run_dir(resume)
         meta = json.loads((run_dir / "run.json").read_text())
         if meta.get("status") == "finished":
@@ -294,16 +300,27 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
             raise FileNotFoundError(f"{scene_path}: scene file not found")
         scene, model, info = _compile(scene_path, overrides, warn)
         if not keep:
-            run_dir = Path(tempfile.mkdtemp(prefix="seedsim-run-")) / "run"
+            tmp_root = Path(tempfile.mkdtemp(prefix="seedsim-run-"))
+            run_dir = tmp_root / "run"
         elif out is None:
             run_dir = _default_out(scene_path)
         else:
             run_dir = Path(out)
+            if run_dir.exists() and not run_dir.is_dir():
+                raise PipelineError(f"{run_dir}: --out is a file, not a directory")
             if run_dir.exists() and any(run_dir.iterdir()):
                 if not overwrite:
                     raise PipelineError(
                         f"{run_dir}: output directory exists and is not empty; choose another "
                         f"--out or pass --overwrite")
+                # --overwrite replaces a run, never a folder of the user's own files
+                if not (run_dir / "run.json").is_file():
+                    raise PipelineError(
+                        f"{run_dir}: not a run directory (no run.json); --overwrite replaces only "
+                        f"a run directory: choose another --out")
+                if run_dir.resolve() in scene_path.resolve().parents:
+                    raise PipelineError(f"{run_dir}: holds the scene file {scene_path}; --overwrite "
+                                        f"would delete it: choose another --out")
                 shutil.rmtree(run_dir)
         writer = RunWriter(
             run_dir,
@@ -374,8 +391,8 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
                 build_report(run_dir, quiet=quiet)
         except KeyboardInterrupt:
             outcome.report_interrupted = True
-    if not keep:
-        shutil.rmtree(run_dir.parent, ignore_errors=True)
+    if tmp_root is not None:
+        shutil.rmtree(tmp_root, ignore_errors=True)
         outcome.run_dir = None
     elif not quiet:
         print(f"run directory: {run_dir}  ({status}; {result.steps} steps, {wall:.1f} s)")

@@ -224,3 +224,48 @@ def test_the_readme_scene_runs_as_written(tmp_path):
                                    f'file = "{(SAMPLES / "inner_cell_meter.dxf").as_posix()}"'))
     r = seedsim("run", scene, "-q", "--no-output", "--max-steps", 5)
     assert r.returncode == 0, r.stderr
+
+
+def test_nothing_of_the_users_is_ever_deleted(tmp_path):
+    """--resume with --no-output used to delete the run directory's parent folder (every run and
+    file beside it), and --overwrite any folder named by -o. Now both are refused in one line and
+    every file stays; --overwrite still replaces a run directory."""
+    runs = tmp_path / "runs"
+    runs.mkdir()
+    (runs / "my_notes.txt").write_text("field trial notes")
+    scene = tiny_scene(tmp_path, duration=0.004)
+    run = runs / "first"
+    r = seedsim("run", scene, "-o", run, "-q", "--no-report")
+    assert r.returncode == 0, r.stderr
+    meta = json.loads((run / "run.json").read_text())
+    meta["status"] = "interrupted"  # as a Ctrl-C leaves it (its checkpoint is on disk)
+    (run / "run.json").write_text(json.dumps(meta))
+    before = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*"))
+
+    for extra, named in ((["--no-output"], "--no-output"), (["--duration", "0.5"], "--duration"),
+                         (["--set", "parts.wheel.motion.rpm=60"], "--set"), ([str(scene)], "a SCENE file")):
+        r = seedsim("run", "--resume", run, *extra, "-q")
+        assert r.returncode == 2, (extra, r.stdout, r.stderr)
+        lines = r.stderr.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith(f"seedsim: error: --resume {run}: ") and named in lines[0]
+    assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before
+
+    # --overwrite of a folder that is not a run directory (here: the one holding the scene)
+    r = seedsim("run", scene, "-o", tmp_path, "--overwrite", "-q", "--no-report")
+    assert r.returncode == 2, r.stderr
+    assert r.stderr.strip() == (f"seedsim: error: {tmp_path}: not a run directory (no run.json); "
+                                "--overwrite replaces only a run directory: choose another --out")
+    assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before
+    # -o naming a file
+    r = seedsim("run", scene, "-o", runs / "my_notes.txt", "-q", "--no-report")
+    assert r.returncode == 2 and r.stderr.strip() == (
+        f"seedsim: error: {runs / 'my_notes.txt'}: --out is a file, not a directory")
+    # a run directory is replaced
+    r = seedsim("run", scene, "-o", run, "--overwrite", "-q", "--no-report")
+    assert r.returncode == 0, r.stderr
+    assert json.loads((run / "run.json").read_text())["status"] == "finished"
+    assert (runs / "my_notes.txt").read_text() == "field trial notes"
+    # --no-output removes only its own temporary directory
+    r = seedsim("run", scene, "--no-output", "-q", "--no-report")
+    assert r.returncode == 0, r.stderr
+    assert (runs / "my_notes.txt").exists() and (run / "run.json").exists()
