@@ -98,6 +98,17 @@ def collect(run_dirs, labels=None, standard: str | None = None) -> list[dict]:
     return rows
 
 
+def _all_pass(checks) -> bool | None:
+    """The run's verdict over the standard's checks: False when any check fails (even if another
+    could not be computed), True when every one passes, None when none fails but one is n/a."""
+    verdicts = [c["pass"] for c in checks or ()]
+    if any(v is False for v in verdicts):
+        return False
+    if verdicts and all(v is True for v in verdicts):
+        return True
+    return None
+
+
 def _summary_row(row: dict) -> dict:
     st = row["stats"]
     out = {k: row[k] for k in ("label", "path", "status", "error", "jammed")}
@@ -118,8 +129,7 @@ def _summary_row(row: dict) -> dict:
         cells_percent=st["cells"]["percent"],
         standard=st["thresholds"]["standard"],
         checks=st["checks"],
-        all_pass=(all(c["pass"] for c in st["checks"])
-                  if st["checks"] and all(c["pass"] is not None for c in st["checks"]) else None),
+        all_pass=_all_pass(st["checks"]),
     )
     return out
 

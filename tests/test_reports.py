@@ -211,3 +211,13 @@ def test_comparison_of_replicates_by_group(tmp_path):
     assert "variants" not in json.loads((tmp_path / "cmp2" / "comparison.json").read_text())
     with pytest.raises(ReportError, match="3 groups for 2 runs"):
         write_comparison([a1, a2], tmp_path / "cmp3", groups=["a", "a", "b"])
+
+
+def test_a_run_that_fails_one_check_fails_even_if_another_is_not_computable():
+    """A run failing the QFI limit whose CV could not be computed is a fail, not "n/a"."""
+    from reports.compare import _all_pass
+
+    assert _all_pass([{"pass": False}, {"pass": None}, {"pass": True}]) is False
+    assert _all_pass([{"pass": True}, {"pass": None}]) is None
+    assert _all_pass([{"pass": True}, {"pass": True}]) is True
+    assert _all_pass([]) is None
