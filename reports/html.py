@@ -21,9 +21,9 @@ import numpy as np
 
 from reports import ReportError
 from reports.animate import DEFAULT_FPS, DEFAULT_SIZE, write_animations
-from reports.plots import write_plots
+from reports.plots import PLOT_FILES, write_plots
 from reports.run_io import open_run
-from reports.stats import write_stats
+from reports.stats import STATS_JSON, write_stats
 
 __all__ = ["write_report", "page", "data_uri", "stats_table", "CSS", "REPORT_HTML"]
 
@@ -251,6 +251,10 @@ def write_report(
         stats = write_stats(run, standard=standard)
     except ReportError as exc:
         stats_error = str(exc)
+        # the statistics and plots of an earlier report no longer describe this run's events
+        (Path(run.path) / STATS_JSON).unlink(missing_ok=True)
+        for name in PLOT_FILES.values():
+            (Path(out) / name).unlink(missing_ok=True)
     plots = write_plots(stats, out) if stats else {}
     anims, anim_error = {}, None
     if formats:

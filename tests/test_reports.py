@@ -221,3 +221,14 @@ def test_a_run_that_fails_one_check_fails_even_if_another_is_not_computable():
     assert _all_pass([{"pass": True}, {"pass": None}]) is None
     assert _all_pass([{"pass": True}, {"pass": True}]) is True
     assert _all_pass([]) is None
+
+
+def test_a_report_that_cannot_read_the_events_drops_the_old_statistics(tmp_path):
+    """stats.json and the plots of an earlier report must not outlive the events they came from."""
+    run = _event_run(tmp_path / "run", [1, 1, 0, 1, 2, 1, 1, 1], frames=0)
+    write_report(run, formats=[])
+    assert (run / "stats.json").exists() and (run / "spacing_hist.png").exists()
+    (run / "events.csv").write_text("not,the,header\n1,2,3\n")
+    html = write_report(run, formats=[]).read_text(encoding="utf-8")
+    assert "events.csv" in html
+    assert not (run / "stats.json").exists() and not (run / "spacing_hist.png").exists()
