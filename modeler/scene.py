@@ -334,6 +334,15 @@ class SeedSpec(Spec):
     size_range: Optional[vec(2, "scale factors [lo, hi]")] = None
     orientation: num_or("random") = "random"
 
+    @field_validator("thickness")
+    @classmethod
+    def _thickness(cls, value):
+        if value is not None and value > SEED_SEMI_AXIS_MAX:  # millimetres typed as metres
+            raise PydanticCustomError(
+                "thickness", "{got} m is thicker than any seed (scene lengths are in metres: "
+                "{mm} mm is {si})", {"got": show(value), "mm": f"{value:g}", "si": f"{value * 1e-3:g}"})
+        return value
+
     @field_validator("size_range")
     @classmethod
     def _range(cls, value):
@@ -341,6 +350,11 @@ class SeedSpec(Spec):
             raise PydanticCustomError("size_range", "expected [lo, hi] with 0 < lo <= 1 <= hi, "
                                       "got {got}", {"got": show(list(value))})
         return value
+
+
+#: most seeds one feed places (a hopper of a seed meter holds thousands; the engine's arrays for
+#: 1e8 would not fit in memory)
+FEED_COUNT_MAX = 1_000_000
 
 
 class FeedSpec(Spec):
@@ -355,6 +369,15 @@ class FeedSpec(Spec):
     start: NonNeg = 0.0
     stop: Optional[Positive] = None
     velocity: vec(2, "numbers [vx, vy] (m/s)") = (0.0, 0.0)
+
+    @field_validator("count")
+    @classmethod
+    def _count_cap(cls, value):
+        if value is not None and value > FEED_COUNT_MAX:
+            raise PydanticCustomError(
+                "count", "{got} seeds are more than the engine can hold (at most {cap} per feed)",
+                {"got": str(value), "cap": f"{FEED_COUNT_MAX:,}"})
+        return value
 
     @field_validator("seeds", mode="before")
     @classmethod

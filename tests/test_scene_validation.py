@@ -304,6 +304,17 @@ def test_a_seed_size_typed_in_millimetres(tmp_path):
                         "metres: 3.8 mm is 0.0038)")
 
 
+def test_a_thickness_in_millimetres_and_a_count_beyond_memory(tmp_path):
+    """A 6 m thick seed (6.0 for 6 mm) is 1000x too heavy; 1e11 seeds used to end in a
+    MemoryError traceback with exit 1."""
+    msg = error_of(tmp_path, BASE, overrides={"seeds.soy.thickness": 6.0})
+    assert msg.endswith("seeds.soy.thickness (override): 6.0 m is thicker than any seed (scene lengths "
+                        "are in metres: 6 mm is 0.006)")
+    msg = error_of(tmp_path, BASE, overrides={"feeds.0.count": 10 ** 11})
+    assert msg.endswith("feeds[0].count (override): 100000000000 seeds are more than the engine can hold "
+                        "(at most 1,000,000 per feed)")
+
+
 def test_override_of_a_part_or_seed_that_is_not_there(tmp_path):
     """A misspelt part name used to create a new part and fail on its missing layers."""
     msg = error_of(tmp_path, BASE, overrides={"parts.wheeel.motion.rpm": 40})
