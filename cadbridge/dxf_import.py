@@ -35,6 +35,7 @@ Handles: a top-level entity's own handle; block content "INSERT/child" (e.g. "2F
 
 from __future__ import annotations
 
+import io
 import logging
 import math
 from collections import defaultdict
@@ -80,6 +81,7 @@ SHAPE_TYPES = frozenset({
     "SOLID", "TRACE", "3DFACE", "MLINE", "REGION", "3DSOLID", "BODY", "SURFACE", "HELIX", "RAY",
     "XLINE", "MESH", "ACAD_PROXY_ENTITY", "POLYLINE",
 })
+_UTF8_BOM = b"\xef\xbb\xbf"
 _DWG_MAGIC = b"AC10"
 _BINARY_DXF = b"AutoCAD Binary DXF"
 
@@ -229,8 +231,14 @@ def _read(p: Path, spath: str):
         raise CadError(f"{spath}: is not a DXF file (binary data)")
 
     warnings: list[str] = []
+    data = None  # the file without a UTF-8 byte-order mark, when it has one (Notepad saves it)
+    if head.startswith(_UTF8_BOM):
+        data = p.read_bytes()[len(_UTF8_BOM):]
+        warnings.append(f"{spath}: starts with a UTF-8 byte-order mark, which DXF files do not have; "
+                        f"read without it")
     try:
-        doc = ezdxf.readfile(spath)
+        doc = (ezdxf.readfile(spath) if data is None
+               else ezdxf.read(io.StringIO(data.decode("utf-8", errors="replace"), newline=None)))
         return doc, warnings
     except (DXFError, ValueError, UnicodeDecodeError) as exc:
         first = _one_line(exc)
@@ -255,7 +263,7 @@ def _read(p: Path, spath: str):
     logger.addHandler(handler)
     logger.propagate = False
     try:
-        doc, auditor = recover.readfile(spath)
+        doc, auditor = recover.readfile(spath) if data is None else recover.read(io.BytesIO(data))
     except Exception as exc:
         raise CadError(
             f"{spath}: is not a readable DXF file ({first}; recover: {_one_line(exc)})"

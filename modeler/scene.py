@@ -558,7 +558,7 @@ _TOML_POS = re.compile(r"\(at line (\d+), column (\d+)\)")
 def parse_toml(path: Path, label: str) -> dict:
     """Read a TOML file; a syntax error becomes ``<file>: line L, column C: TOML syntax error: ...``."""
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")
     except FileNotFoundError:
         raise SceneError(f"{label}: scene file not found") from None
     except IsADirectoryError:

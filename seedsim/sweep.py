@@ -103,7 +103,7 @@ def load_sweep(path) -> tuple[Path, str, list[Variant], int | None]:
     if not path.exists():
         raise SweepError(f"{path}: sweep file not found")
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        data = tomllib.loads(path.read_text(encoding="utf-8-sig"))
     except tomllib.TOMLDecodeError as exc:
         raise SweepError(f"{path}: not valid TOML: {exc}") from None
     unknown = set(data) - {"sweep", "variants"}

@@ -219,3 +219,20 @@ def test_degenerate_round_entities_in_a_block_are_skipped_at_any_scale(tmp_path,
     quarter = shapely.LineString([(5 * sx * math.cos(t), 5 * sy * math.sin(t))
                                   for t in np.linspace(0, math.pi / 2, 20001)]).length
     assert curved == pytest.approx(sorted([quarter * MM, 5 * math.pi / 2 * MM]), rel=1e-7)
+
+
+@pytest.mark.parametrize("crlf", [False, True])
+def test_a_dxf_with_a_byte_order_mark_is_read(tmp_path, crlf):
+    """Notepad and some converters save a UTF-8 byte-order mark; ezdxf then calls the file no DXF."""
+    doc = _doc()
+    doc.modelspace().add_circle((0, 0), 10, dxfattribs={"layer": "种子轮"})
+    plain = tmp_path / "plain.dxf"
+    doc.saveas(plain, encoding="utf-8")
+    text = plain.read_bytes()
+    if crlf:
+        text = text.replace(b"\r\n", b"\n").replace(b"\n", b"\r\n")
+    bom = tmp_path / "bom.dxf"
+    bom.write_bytes(b"\xef\xbb\xbf" + text)
+    drawing = cadbridge.load(bom)
+    assert drawing.layer("种子轮").arcs[0].radius == pytest.approx(10 * MM)
+    assert any("byte-order mark" in w for w in drawing.warnings)

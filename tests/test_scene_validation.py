@@ -185,6 +185,13 @@ def test_toml_syntax_error_has_line(tmp_path):
     assert re.search(rf"scene\.toml: line {line}, column \d+: TOML syntax error: ", msg), msg
 
 
+def test_a_scene_saved_with_a_byte_order_mark_loads(tmp_path):
+    """Windows Notepad writes a UTF-8 byte-order mark; TOML called line 1 an invalid statement."""
+    path = make_scene(tmp_path, BASE)
+    path.write_bytes(b"\xef\xbb\xbf" + path.read_bytes())
+    assert load_scene(path).spec.feeds[0].count == 20
+
+
 def test_integer_required(tmp_path):
     msg = error_of(tmp_path, edit(BASE, "count = 20", "count = 30.5"))
     assert msg.endswith("feeds[0].count: expected an integer, got 30.5")
