@@ -79,7 +79,7 @@ WALL_TYPES = frozenset({"LINE", "ARC", "CIRCLE", "LWPOLYLINE", "POLYLINE", "ELLI
 # warned about (annotations such as TEXT or DIMENSION are skipped silently, only counted).
 SHAPE_TYPES = frozenset({
     "SOLID", "TRACE", "3DFACE", "MLINE", "REGION", "3DSOLID", "BODY", "SURFACE", "HELIX", "RAY",
-    "XLINE", "MESH", "ACAD_PROXY_ENTITY", "POLYLINE",
+    "XLINE", "MESH", "ACAD_PROXY_ENTITY", "POLYLINE", "HATCH",
 })
 _UTF8_BOM = b"\xef\xbb\xbf"
 _DWG_MAGIC = b"AC10"
@@ -424,6 +424,11 @@ class _Reader:
     # ---- polylines
     def _lwpolyline(self, e, layer, handle):
         s = self._zsign(e, "LWPOLYLINE", handle)
+        widths = [float(e.dxf.get("const_width", 0.0) or 0.0)]
+        widths += [max(float(a), float(b)) for a, b in e.get_points("se")]
+        if max(widths) > 0.0:
+            self._warn(f"{self._where('LWPOLYLINE', handle)}: width {max(widths) * self.f * 1e3:.4g} mm "
+                       f"ignored: the wall is the centre line (draw both faces of a thick wall)")
         pts = [(s * x, y, s * b) for x, y, b in e.get_points("xyb")]
         self._bulged(pts, bool(e.closed), layer, handle, "LWPOLYLINE")
 
@@ -591,6 +596,14 @@ class _Reader:
         if self.doc.blocks.get(e.dxf.name) is None:
             self._warn(f"{self._where('INSERT', handle)}: block {e.dxf.name!r} is not defined; "
                        f"INSERT skipped")
+            self.skipped["INSERT"] += 1
+            return
+        block = self.doc.blocks.get(e.dxf.name)
+        if block.block is not None and block.block.is_xref:
+            path = block.block.dxf.get("xref_path", "") or "?"
+            self._warn(f"{self._where('INSERT', handle)}: block {e.dxf.name!r} is an external "
+                       f"reference to {path}, which is not read; bind it in CAD (XBIND / Bind) to "
+                       f"include its geometry; INSERT skipped")
             self.skipped["INSERT"] += 1
             return
         self._check_nested(e, handle)

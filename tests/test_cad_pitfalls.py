@@ -236,3 +236,39 @@ def test_a_dxf_with_a_byte_order_mark_is_read(tmp_path, crlf):
     drawing = cadbridge.load(bom)
     assert drawing.layer("种子轮").arcs[0].radius == pytest.approx(10 * MM)
     assert any("byte-order mark" in w for w in drawing.warnings)
+
+
+def test_an_xref_and_a_hatch_are_named_not_dropped_silently(tmp_path):
+    """An external reference (its geometry is in another file) and a HATCH (a filled area a designer
+    may mean as a guard) are skipped with a warning naming them."""
+    doc = _doc()
+    doc.add_xref_def("wheel.dxf", "WHEELX")
+    msp = doc.modelspace()
+    ref = msp.add_blockref("WHEELX", (0, 0), dxfattribs={"layer": "WHEEL"})
+    msp.add_line((0, 0), (10, 0), dxfattribs={"layer": "HOPPER"})
+    hatch = msp.add_hatch(dxfattribs={"layer": "SHIELD"})
+    hatch.paths.add_polyline_path([(0, 0), (5, 0), (5, 5)])
+    path = tmp_path / "xref.dxf"
+    doc.saveas(path)
+    drawing = cadbridge.load(path)
+    assert list(drawing.layers) == ["HOPPER"]
+    assert any(f"INSERT handle {ref.dxf.handle}: block 'WHEELX' is an external reference to wheel.dxf"
+               in w and "bind it in CAD" in w for w in drawing.warnings)
+    assert any(f"1 HATCH entity (handle {hatch.dxf.handle}) skipped" in w for w in drawing.warnings)
+
+
+def test_a_polyline_width_is_named_as_ignored(tmp_path):
+    """A 4 mm wide hopper line is drawn thick but read as its centre line: say so."""
+    doc = _doc()
+    msp = doc.modelspace()
+    wide = msp.add_lwpolyline([(0, 0), (50, 0)], dxfattribs={"layer": "HOPPER", "const_width": 4.0})
+    taper = msp.add_lwpolyline([(0, 10, 3.0, 6.0), (50, 10, 6.0, 0.0)], format="xyse", dxfattribs={"layer": "HOPPER"})
+    msp.add_lwpolyline([(0, 20), (50, 20)], dxfattribs={"layer": "HOPPER"})
+    path = tmp_path / "wide.dxf"
+    doc.saveas(path)
+    drawing = cadbridge.load(path)
+    ignored = [w for w in drawing.warnings if "ignored: the wall is the centre line" in w]
+    assert len(ignored) == 2
+    assert f"LWPOLYLINE handle {wide.dxf.handle}: width 4 mm" in ignored[0]
+    assert f"LWPOLYLINE handle {taper.dxf.handle}: width 6 mm" in ignored[1]
+    assert len(drawing.layer("HOPPER").segments) == 3
