@@ -109,12 +109,24 @@ def _walls(scene: Scene, mat_index: dict):
 
     kinds, params, part, mat, layer = [], [], [], [], []
     prims_by_part = {}
+    duplicates = []
     for p, (pname, pspec) in enumerate(scene.spec.parts.items()):
         prims = []
+        seen = {}
         for lname in scene.part_layers[pname]:
-            lp = layer_primitives(scene.drawing.layers[lname])
-            prims += lp
-            layer += [lname] * len(lp)
+            for prim in layer_primitives(scene.drawing.layers[lname]):
+                key = _wall_key(prim)
+                if key in seen:  # drawn twice: two walls in one place push with twice the stiffness
+                    first, first_layer = seen[key]
+                    where = "" if first_layer == lname else f" on layer {first_layer}"
+                    duplicates.append(
+                        f"{scene.label}: parts.{pname}: layer {lname} handle {prim.source.handle} draws "
+                        f"the same {prim.source.entity} as handle {first.source.handle}{where}; the "
+                        f"copy is left out (a wall drawn twice would push seeds with twice its stiffness)")
+                    continue
+                seen[key] = (prim, lname)
+                prims.append(prim)
+                layer.append(lname)
         prims_by_part[pname] = prims
         for prim in prims:
             row = np.zeros(8)
@@ -135,9 +147,24 @@ def _walls(scene: Scene, mat_index: dict):
             part.append(p)
             mat.append(mat_index[pspec.material])
     out = (np.asarray(kinds, dtype=np.int64), np.asarray(params, dtype=np.float64).reshape(-1, 8),
-           np.asarray(part, dtype=np.int64), np.asarray(mat, dtype=np.int64), prims_by_part)
+           np.asarray(part, dtype=np.int64), np.asarray(mat, dtype=np.int64), prims_by_part, duplicates)
     _check_joints(scene, out[0], out[1], out[2], layer)
     return out
+
+
+def _wall_key(prim) -> tuple:
+    """A key equal for two primitives that are the same wall to 1 nm (a segment either way round;
+    an arc or elliptic arc with the same centre, axes and span), as a CAD copy in place makes."""
+    def q(*values):
+        return tuple(int(round(v * 1e9)) for v in values)
+
+    name = type(prim).__name__
+    if name == "Segment":
+        ends = sorted([q(*prim.p0), q(*prim.p1)])
+        return ("S", *ends)
+    if name == "Arc":
+        return ("A", q(*prim.center, prim.radius, prim.start, prim.end))
+    return ("E", q(*prim.center, *prim.major, prim.ratio, prim.start, prim.end))
 
 
 def _check_joints(scene: Scene, kinds, params, part, layer):
@@ -337,11 +364,11 @@ def compile_scene(scene: Scene):
     mat_names = tuple(mat_names)
     mat_index = {n: i for i, n in enumerate(mat_names)}
 
-    wall_kind, wall_params, wall_part, wall_material, prims_by_part = _walls(scene, mat_index)
+    wall_kind, wall_params, wall_part, wall_material, prims_by_part, duplicates = _walls(scene, mat_index)
     part_motion, part_center, part_t, part_omega, part_vel = _parts(scene, prims_by_part)
 
     warnings = (list(scene.drawing.warnings) + _region_wall_warnings(scene, label)
-                + _part_gap_warnings(scene, label))
+                + _part_gap_warnings(scene, label) + duplicates)
     # domain (before the feeds: a region outside it is the mistake to name, not its capacity)
     every = [p for layer in scene.drawing.layers.values() for p in layer_primitives(layer)]
     if spec.domain.box is not None:

@@ -346,3 +346,30 @@ def test_layers_of_one_part_that_nearly_meet_are_a_warning(tmp_path):
     (tmp_path / "base").mkdir()
     _, base = compiled(tmp_path / "base")
     assert not [w for w in base.warnings if "not joined" in w]
+
+
+def test_a_wall_drawn_twice_is_one_wall(tmp_path):
+    """A line copied in place (or the symmetry-axis piece of a mirrored half, drawn by both halves)
+    would push a seed with twice the stiffness: the copy is left out and named. A segment drawn the
+    other way round is the same wall; one merely overlapping is not touched."""
+    path = make_scene(tmp_path)
+    doc = ezdxf.readfile(tmp_path / "meter.dxf")
+    msp = doc.modelspace()
+    first = next(e for e in msp.query("LINE") if e.dxf.layer == "HOPPER")
+    copy = msp.add_line(first.dxf.end, first.dxf.start, dxfattribs={"layer": "BAFFLE"})  # reversed
+    twice = msp.add_line(first.dxf.start, first.dxf.end, dxfattribs={"layer": "HOPPER"})
+    doc.saveas(tmp_path / "meter.dxf")
+    scene = load_scene(path)
+    model, info = compile_scene(scene)
+    (tmp_path / "base").mkdir()
+    base_model, base = compiled(tmp_path / "base")
+    assert model.n_walls == base_model.n_walls
+    dup = [w for w in info.warnings if "draws the same LINE" in w]
+    assert dup == [
+        f"{scene.label}: parts.housing: layer HOPPER handle {twice.dxf.handle} draws the same LINE as "
+        f"handle {first.dxf.handle}; the copy is left out (a wall drawn twice would push seeds with "
+        f"twice its stiffness)",
+        f"{scene.label}: parts.housing: layer BAFFLE handle {copy.dxf.handle} draws the same LINE as "
+        f"handle {first.dxf.handle} on layer HOPPER; the copy is left out (a wall drawn twice would "
+        f"push seeds with twice its stiffness)"]
+    assert not [w for w in base.warnings if "draws the same" in w]
