@@ -319,7 +319,8 @@ def _casing_half(block, *, rc: float, top_angle: float, x_outlet: float, chute_l
     Inner face: arc of radius rc from polar angle `top_angle` [deg] clockwise down to the
     outlet edge (x = x_outlet), then the chute wall down by `chute_length`, narrowing by
     `chute_taper` (a SPLINE when use_spline, else a straight segment). The profile is closed
-    through the casing's outer face (radius rc + thickness) and an end cap at `top_angle`.
+    through the casing's outer face (radius rc + thickness) and an end cap at `top_angle` (none
+    at 90: there the mirrored half closes it).
     """
     y_edge = -math.sqrt(rc * rc - x_outlet * x_outlet)
     v0 = rc * _e(top_angle) if top_angle != 90.0 else _v(0.0, rc)
@@ -340,13 +341,21 @@ def _casing_half(block, *, rc: float, top_angle: float, x_outlet: float, chute_l
         length = chute_length
         ctrl = [v1, v1 + _v(0.0, -length / 3), v2 + _v(0.0, length / 3), v2]
         block.add_open_spline([(float(p[0]), float(p[1]), 0.0) for p in ctrl], degree=3)
-        _add_polyline(block, [(v2, 0.0), (v3, 0.0), (v4, _bulge(v4, v5, origin, mid_out)),
-                              (v5, 0.0), (v0, _bulge(v0, v1, origin, mid_in)), (v1, 0.0)],
-                      closed=False)
+        if top_angle != 90.0:
+            _add_polyline(block, [(v2, 0.0), (v3, 0.0), (v4, _bulge(v4, v5, origin, mid_out)),
+                                  (v5, 0.0), (v0, _bulge(v0, v1, origin, mid_in)), (v1, 0.0)],
+                          closed=False)
+        else:  # no cap on the axis, which the mirrored half closes (see below)
+            _add_polyline(block, [(v2, 0.0), (v3, 0.0), (v4, _bulge(v4, v5, origin, mid_out)),
+                                  (v5, 0.0)], closed=False)
+            _add_polyline(block, [(v0, _bulge(v0, v1, origin, mid_in)), (v1, 0.0)], closed=False)
     else:
+        # closed through the end cap v5 -> v0, except where the cap lies on the axis (top_angle
+        # 90): the mirrored half meets this one there, and both would draw that cap (one wall
+        # drawn twice)
         _add_polyline(block, [(v0, _bulge(v0, v1, origin, mid_in)), (v1, 0.0), (v2, 0.0),
                               (v3, 0.0), (v4, _bulge(v4, v5, origin, mid_out)), (v5, 0.0)],
-                      closed=True)
+                      closed=top_angle != 90.0)
     return y_exit, x_exit
 
 
