@@ -44,6 +44,7 @@ import itertools
 import json
 import os
 import re
+import sys
 import tomllib
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
@@ -361,7 +362,24 @@ def _rereport(run_path: Path, meta: dict, info: dict, report: bool) -> str | Non
     return diff
 
 
+#: a local worker process of `run_sweep` (``pool``), and whether a variant of it was interrupted
+#: (``stopped``: Ctrl-C; the variants still queued for it then do not start)
+_LOCAL_WORKER = {"pool": False, "stopped": False}
+
+
 def run_variant(base: str, variant: Variant, run_dir: str, max_steps=None, report=True) -> VariantResult:
+    """`_run_variant` in a sweep's worker: once one of its variants was interrupted (Ctrl-C), the
+    variants still queued for a local worker come back "not run" without starting."""
+    if _LOCAL_WORKER["stopped"]:
+        return VariantResult(variant.name, "not run", "the sweep was interrupted before it started",
+                             run_dir, 0.0)
+    result = _run_variant(base, variant, run_dir, max_steps, report)
+    if _LOCAL_WORKER["pool"] and result.status == "interrupted":
+        _LOCAL_WORKER["stopped"] = True
+    return result
+
+
+def _run_variant(base: str, variant: Variant, run_dir: str, max_steps=None, report=True) -> VariantResult:
     """Run one variant in this process. Never raises: a failure is a result.
 
     A run directory that says ``finished`` is kept (not rerun) and an ``interrupted`` one with a
@@ -431,6 +449,19 @@ def _init_worker() -> None:
     # One Numba thread per worker process: the sweep's parallelism is across variants.
     os.environ.setdefault("NUMBA_NUM_THREADS", "1")
     os.environ.setdefault("MPLBACKEND", "Agg")
+    # Ctrl-C reaches the workers too: a running variant stops as "interrupted" (run_scene's own
+    # handler); an idle worker ignores it and is shut down by the sweep
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _LOCAL_WORKER["pool"] = True
+
+
+def _write_results(sweep_dir: Path, variants, results: list) -> None:
+    """sweep_results.json: the variants' results in the sweep file's order (sorted in place)."""
+    order = {v.name: i for i, v in enumerate(variants)}
+    results.sort(key=lambda r: order[r.name])
+    (sweep_dir / "sweep_results.json").write_text(json.dumps([r.__dict__ for r in results], indent=2))
 
 
 def _connect(scheduler: str):
@@ -486,15 +517,29 @@ def run_sweep(sweep_file, *, out=None, workers=None, scheduler=None, max_steps=N
         n = max(1, min(n, len(jobs)))
         import multiprocessing as mp
 
-        with ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"),
-                                 initializer=_init_worker) as pool:
+        pool = ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"),
+                                   initializer=_init_worker)
+        futs = []
+        try:
             futs = [pool.submit(run_variant, str(base), v, d, max_steps, report) for v, d in jobs]
             for fut in as_completed(futs):
                 note(fut.result())
-    order = {v.name: i for i, v in enumerate(variants)}
-    results.sort(key=lambda r: order[r.name])
-    (sweep_dir / "sweep_results.json").write_text(
-        json.dumps([r.__dict__ for r in results], indent=2))
+        except KeyboardInterrupt:
+            # Ctrl-C: no queued variant starts; the running ones stop as "interrupted" (the terminal
+            # sends them the same SIGINT) or finish, and what is known is kept
+            pool.shutdown(wait=True, cancel_futures=True)
+            done = {r.name for r in results}
+            for (v, _), fut in zip(jobs, futs):
+                if v.name not in done and fut.done() and not fut.cancelled() and fut.exception() is None:
+                    note(fut.result())
+            _write_results(sweep_dir, variants, results)
+            if not quiet:
+                print(f"sweep interrupted: {len(results)} of {len(jobs)} variants reported; run the same "
+                      f"command again to resume the interrupted ones and run the rest", file=sys.stderr,
+                      flush=True)
+            raise
+        pool.shutdown(wait=True)
+    _write_results(sweep_dir, variants, results)
     comparison = None
     finished = [r for r in results if r.status == "finished"]
     if finished:

@@ -272,3 +272,38 @@ def test_jobs_must_be_a_whole_number_of_at_least_one(tmp_path, jobs):
     want = f"seedsim: error: --workers/-j: expected a whole number >= 1, got {jobs}"
     assert err == [want], r.stderr
     assert not out.exists()
+
+
+def test_ctrl_c_stops_a_sweep_without_starting_the_queued_variants(tmp_path):
+    """Ctrl-C (SIGINT to the process group, as a terminal sends it) used to let the queued variants
+    start and run to the end, and the sweep then exited with nothing said. Now the running variant
+    stops as interrupted, the queued one never starts, sweep_results.json keeps what is known, the
+    sweep says how to go on, and rerunning the command resumes."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    tiny_scene(tmp_path, duration=0.4)
+    sw = tmp_path / "three.sweep.toml"
+    sw.write_text('[sweep]\nbase = "tiny.toml"\n[sweep.grid]\n"parts.wheel.motion.rpm" = [20.0, 30.0, 40.0]\n')
+    out = tmp_path / "sw"
+    proc = subprocess.Popen([sys.executable, "-m", "seedsim.cli", "sweep", str(sw), "-o", str(out), "-j", "1",
+                             "--no-report"], cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True, env=dict(os.environ, MPLBACKEND="Agg"))
+    deadline = time.time() + 300
+    while time.time() < deadline and not list(out.glob("*/checkpoint.npz")):
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 130, err
+    assert "sweep interrupted:" in err and "run the same command again" in err, err
+    started = sorted(p.name for p in out.iterdir() if (p / "run.json").exists())
+    assert len(started) == 1, started  # -j 1: only the first variant ever ran
+    res = results(out)
+    assert sorted(v["status"] for v in res.values() if v["status"] != "not run") == ["interrupted"], res
+    r = seedsim("sweep", sw, "-o", out, "-j", 2, "--no-report")
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert all(v["status"] == "finished" for v in results(out).values()) and len(results(out)) == 3
+    assert results(out)[started[0]]["message"] == "resumed"
