@@ -464,7 +464,7 @@ def compile_scene(scene: Scene):
     wheel = spec.report.wheel
     if wheel is None:
         rotating = [p for p, ps in spec.parts.items() if ps.motion.kind == "rotate"]
-        if len(rotating) > 1 and spec.report.cells == "auto":
+        if len(rotating) > 1:  # its speed and cells set the theoretical spacing: never guess
             raise SceneError(f"{label}: report.wheel: several rotating parts "
                              f"({', '.join(rotating)}); say which one is the seed wheel")
         wheel = rotating[0] if rotating else None
@@ -484,6 +484,13 @@ def compile_scene(scene: Scene):
                                  f'part "{wheel}" (layers {", ".join(scene.part_layers[wheel])}); '
                                  "give cells = <number of cells>")
     wheel_rpm = steady_rpm(spec.parts[wheel].motion) if wheel is not None else None
+    motion = spec.parts[wheel].motion if wheel is not None else None
+    if motion is not None and motion.kind == "rotate" and motion.table is not None:
+        speeds = [abs(r) for _, r in motion.table]  # (a ramp is a start-up: its end speed is meant)
+        if max(speeds) - min(speeds) > 1e-9 * max(speeds + [1.0]):
+            warnings.append(f"{label}: parts.{wheel}.motion: the report judges every spacing by the "
+                            f"wheel's speed after its last knot, {wheel_rpm:g} r/min (Xr = v / (rpm/60 "
+                            f"cells)); seeds sown while it ran at another speed are judged by it too")
 
     scene_dict = scene.to_dict()
     scene_dict["drawing"]["file"] = str(scene.drawing_path)

@@ -373,3 +373,20 @@ def test_a_wall_drawn_twice_is_one_wall(tmp_path):
         f"handle {first.dxf.handle} on layer HOPPER; the copy is left out (a wall drawn twice would "
         f"push seeds with twice its stiffness)"]
     assert not [w for w in base.warnings if "draws the same" in w]
+
+
+def test_the_report_never_guesses_the_seed_wheel_or_hides_its_speed(tmp_path):
+    """Two rotating parts: the first listed used to set the report's rpm (cells given) with no
+    word; a speed table: the report's Xr uses the speed after the last knot, which is said."""
+    text = BASE + '\n[parts.agitator]\nlayers = ["BAFFLE"]\nmaterial = "steel"\n' \
+                  'motion = { kind = "rotate", center = [0.0, 0.0], rpm = 10.0 }\n'
+    text = edit(text, 'layers = ["HOUSING", "hopper", "BAFFLE"]', 'layers = ["HOUSING", "hopper"]')
+    with pytest.raises(SceneError, match=r"report\.wheel: several rotating parts \(wheel, agitator\); "
+                                         r"say which one is the seed wheel"):
+        compiled(tmp_path, text)
+    _, info = compiled(tmp_path, edit(BASE, "rpm = 30.0", "table = [[0.0, 20.0], [1.0, 20.0], [1.5, 60.0]]"))
+    assert info.wheel_rpm == 60.0
+    assert any("the report judges every spacing by the wheel's speed after its last knot, 60 r/min"
+               in w for w in info.warnings)
+    _, info = compiled(tmp_path, BASE)
+    assert not any("after its last knot" in w for w in info.warnings)
