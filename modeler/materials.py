@@ -309,7 +309,8 @@ def _used_materials(spec) -> dict[str, tuple[set, str]]:
         mat = seed.material or seed.preset
         if mat is None:
             continue  # reported by resolve_seeds
-        roles, _ = used.setdefault(mat, (set(), f"seeds.{sname}.material"))
+        key = "material" if seed.material else "preset"  # a material taken from the preset's name
+        roles, _ = used.setdefault(mat, (set(), f"seeds.{sname}.{key}"))
         roles.add("seed")
     return used
 
@@ -332,6 +333,9 @@ def resolve_materials(spec, label: str) -> dict[str, Material]:
     for name, (roles, where) in _used_materials(spec).items():
         mspec = spec.materials.get(name)
         if mspec is None:
+            if name not in preset_names() and where.endswith(".preset"):
+                raise SceneError(f'{label}: {where}: unknown preset "{name}"'
+                                 f"{suggest(name, preset_names())} (presets: {', '.join(preset_names())})")
             if name not in preset_names():
                 known = sorted(set(spec.materials) | set(preset_names()))
                 raise SceneError(

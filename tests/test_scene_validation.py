@@ -192,6 +192,14 @@ def test_a_scene_saved_with_a_byte_order_mark_loads(tmp_path):
     assert load_scene(path).spec.feeds[0].count == 20
 
 
+def test_a_misspelt_seed_preset_is_named_as_the_preset(tmp_path):
+    """It was reported as an undefined material under seeds.soy.material, a key not in the file."""
+    text = edit(BASE, '[seeds.soy]\nmaterial = "soy"\n', '[seeds.soy]\npreset = "soyabean"\n')
+    msg = error_of(tmp_path, text)
+    assert msg.endswith('seeds.soy.preset: unknown preset "soyabean"; did you mean "soybean"? (presets: '
+                        'brush, maize, pmma, rubber, soybean, steel, wheat)'), msg
+
+
 def test_integer_required(tmp_path):
     msg = error_of(tmp_path, edit(BASE, "count = 20", "count = 30.5"))
     assert msg.endswith("feeds[0].count: expected an integer, got 30.5")
