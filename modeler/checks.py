@@ -89,8 +89,14 @@ def check_drawing_refs(spec, drawing, label: str, drawing_path) -> dict:
             if layer is None:
                 _missing_layer(label, where, feed.region, drawing, drawing_path)
             if len(layer.loops) != 1:
+                gap = ""
+                if not layer.loops and layer.near_gaps:  # what keeps it open, as inspect says
+                    g = min(layer.near_gaps, key=lambda g: g.size)
+                    gap = (f"; it nearly closes: a gap of {g.size * 1e3:.4g} mm at "
+                           f"({g.location[0] * 1e3:.6g}, {g.location[1] * 1e3:.6g}) mm between handles "
+                           f"{g.handles[0]} and {g.handles[1]}: close it in the drawing")
                 raise SceneError(f'{label}: {where}: layer "{layer.name}" has {len(layer.loops)} '
-                                 "closed loops, expected exactly one (the fill region)")
+                                 f"closed loops, expected exactly one (the fill region){gap}")
     names = set()
     for i, sensor in enumerate(spec.sensors):
         if sensor.name in names:

@@ -226,6 +226,27 @@ def test_region_layer_without_loop(tmp_path):
                         "(the fill region)")
 
 
+def test_a_fill_region_left_open_by_a_gap_names_the_gap(tmp_path):
+    """inspect warns of the 0.01 mm gap; run used to say only "0 closed loops"."""
+    import ezdxf
+
+    path = make_scene(tmp_path, BASE)
+    dxf = tmp_path / "meter.dxf"
+    doc = ezdxf.readfile(dxf)
+    msp = doc.modelspace()
+    for e in list(msp.query("LWPOLYLINE[layer=='FILL']")):
+        msp.delete_entity(e)
+    line = msp.add_lwpolyline([(0, 100), (50, 100), (50, 140), (0, 140), (0, 100.01)],
+                              dxfattribs={"layer": "FILL"})  # 0.01 mm short of closing
+    doc.saveas(dxf)
+    with pytest.raises(SceneError) as exc:
+        load_scene(path)
+    assert str(exc.value).endswith(
+        'feeds[0].region: layer "FILL" has 0 closed loops, expected exactly one (the fill region); it '
+        f"nearly closes: a gap of 0.01 mm at (0, 100.005) mm between handles {line.dxf.handle} and "
+        f"{line.dxf.handle}: close it in the drawing"), str(exc.value)
+
+
 def test_region_box_must_be_ordered(tmp_path):
     msg = error_of(tmp_path, edit(BASE, 'region = "FILL"', "region = [0.1, 0.0, 0.0, 0.1]"))
     assert "feeds[0].region: expected a box [xmin, ymin, xmax, ymax] with xmin < xmax" in msg
