@@ -374,9 +374,17 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
     if status == "finished" and max_steps is not None and result.t_end < model.duration - 0.5 * model.dt:
         message = message or f"stopped after --max-steps {max_steps} at t = {result.t_end:.6g} s"
     jams = [dict(j) for j in getattr(result, "jams", ())]
+    timings = dict(result.timings)
+    extra = {}
+    if resume is not None:  # a resumed run took all its segments' time, not only the last one's
+        before = meta.get("timings") or {}
+        for key in ("compile_s", "loop_s", "loop_cpu_s", "total_s"):
+            if isinstance(before.get(key), (int, float)) and key in timings:
+                timings[key] = float(before[key]) + float(timings[key])
+        wall += float(meta.get("wall_s") or 0.0)
+        extra["segments"] = int(meta.get("segments") or 1) + 1
     writer.finish(status, message, steps=int(result.steps), t_end=float(result.t_end),
-                  counters=dict(result.counters), timings=dict(result.timings), wall_s=wall,
-                  jams=jams)
+                  counters=dict(result.counters), timings=timings, wall_s=wall, jams=jams, **extra)
     outcome = RunOutcome(status=status, message=message, run_dir=run_dir, steps=int(result.steps),
                          t_end=float(result.t_end), counters=dict(result.counters), wall_s=wall)
     if report and status in ("finished", "failed", "interrupted"):

@@ -249,8 +249,12 @@ def test_interrupt_and_resume_give_the_uninterrupted_result(tmp_path):
     scene.write_text(scene.read_text().replace("forward_speed_kmh = 8.0", "forward_speed_kmh = 6.0"))
     r = seedsim("run", "--resume", out, "-q", "--no-report")
     assert r.returncode == 0, r.stderr
+    cut_meta = meta
     meta = json.loads((out / "run.json").read_text())
     assert meta["status"] == "finished" and meta["report"]["forward_speed_kmh"] == 6.0
+    # the times are of both segments
+    assert meta["segments"] == 2 and meta["wall_s"] > cut_meta["wall_s"]
+    assert meta["timings"]["loop_cpu_s"] > cut_meta["timings"]["loop_cpu_s"] > 0
     # the interrupted run's statistics and report described it as it was: gone, not stale
     assert not (out / "stats.json").exists() and not (out / "report.html").exists()
     a, ta = _final_state(ref)
