@@ -109,6 +109,22 @@ def _all_pass(checks) -> bool | None:
     return None
 
 
+def _distinct_labels(rows) -> None:
+    """Runs that share a label (two sweeps' "rpm45") get their parent folder added, then a number,
+    so that no two rows of the table read the same."""
+    for attempt in range(2):
+        count = {}
+        for r in rows:
+            count[r["label"]] = count.get(r["label"], 0) + 1
+        clash = {lab for lab, n in count.items() if n > 1}
+        if not clash:
+            return
+        for k, r in enumerate(rows):
+            if r["label"] in clash:
+                r["label"] = (f"{r['label']} ({Path(r['path']).resolve().parent.name})" if attempt == 0
+                              else f"{r['label']} #{k + 1}")
+
+
 def _summary_row(row: dict) -> dict:
     st = row["stats"]
     out = {k: row[k] for k in ("label", "path", "status", "error", "jammed")}
@@ -254,9 +270,20 @@ def write_comparison(run_dirs, out_dir, *, labels=None, standard: str | None = N
     run_dirs = list(run_dirs)
     if not run_dirs:
         raise ReportError("comparison: no run directories given")
+    seen = {}
+    for p in run_dirs:
+        key = Path(p).resolve()
+        if key in seen:
+            raise ReportError(f"comparison: {p} is given twice (as {seen[key]} too)")
+        seen[key] = p
     out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise ReportError(f"comparison: {out} is a file, not a directory (-o)")
+    if (out / "run.json").exists():
+        raise ReportError(f"comparison: {out} is a run directory; write the comparison elsewhere (-o)")
     out.mkdir(parents=True, exist_ok=True)
     rows = collect(run_dirs, labels, standard)
+    _distinct_labels(rows)
     summary = [_summary_row(r) for r in rows]
     variants = aggregate(summary, list(groups)) if groups is not None else None
     data = {"runs": summary}

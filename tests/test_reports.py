@@ -4,6 +4,7 @@ import base64
 import json
 import math
 import re
+from pathlib import Path
 
 import imageio.v3 as iio3
 import numpy as np
@@ -232,3 +233,18 @@ def test_a_report_that_cannot_read_the_events_drops_the_old_statistics(tmp_path)
     html = write_report(run, formats=[]).read_text(encoding="utf-8")
     assert "events.csv" in html
     assert not (run / "stats.json").exists() and not (run / "spacing_hist.png").exists()
+
+
+def test_comparison_rows_never_read_the_same(tmp_path):
+    """Two sweeps' "rpm45" runs used to be two identical rows; a run given twice and a comparison
+    written into a run directory were accepted."""
+    a = _event_run(tmp_path / "sweepA" / "rpm45", [1.0] * 6)
+    b = _event_run(tmp_path / "sweepB" / "rpm45", [1.0, 2.0, 1.0, 1.0, 1.0, 1.0])
+    write_comparison([a, b], tmp_path / "cmp")
+    data = json.loads((tmp_path / "cmp" / "comparison.json").read_text())
+    assert [r["label"] for r in data["runs"]] == ["rpm45 (sweepA)", "rpm45 (sweepB)"]
+    with pytest.raises(ReportError, match=r"is given twice"):
+        write_comparison([a, tmp_path / "sweepA" / ".." / "sweepA" / "rpm45"], tmp_path / "cmp2")
+    with pytest.raises(ReportError, match=r"is a run directory; write the comparison elsewhere"):
+        write_comparison([a, b], a)
+    assert not (Path(a) / "comparison.html").exists()
