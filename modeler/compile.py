@@ -104,6 +104,30 @@ def _part_gap_warnings(scene: Scene, label: str) -> list:
     return out
 
 
+def _feed_across_loop_warnings(scene: Scene, label: str, pos) -> list:
+    """A feed region that crosses a closed wall loop of a part (a fill box drawn over the wheel):
+    seeds are placed on both sides of that wall, some inside the part's solid outline. A region
+    wholly inside a loop (the chamber of an inner-cell drum) or wholly outside is not named.
+    pos (N, 2) [m]: the seeds as placed."""
+    import shapely
+
+    out = []
+    pts = shapely.points(np.asarray(pos, dtype=float).reshape(-1, 2)) if len(pos) else None
+    for k, feed in enumerate(scene.spec.feeds):
+        region = region_polygon(feed.region, scene.drawing)
+        for pname, lnames in scene.part_layers.items():
+            for lname in lnames:
+                for loop in scene.drawing.layer(lname).loops:
+                    if not region.intersects(loop.exterior):
+                        continue
+                    inside = int(shapely.contains(loop, pts).sum()) if pts is not None else 0
+                    out.append(f"{label}: feeds[{k}].region crosses the closed wall loop of part {pname} "
+                               f"(layer {lname}): seeds are placed on both sides of that wall, {inside} "
+                               f"of them inside it (draw the region clear of the part, or wholly "
+                               f"inside it for a drum)")
+    return out
+
+
 def _walls(scene: Scene, mat_index: dict):
     from solver.model import WALL_ARC, WALL_ELLIPSE_ARC, WALL_SEGMENT
 
@@ -386,6 +410,7 @@ def compile_scene(scene: Scene):
     all_prims = [p for prims in prims_by_part.values() for p in prims]
     placed = place_feeds(spec.feeds, scene.seeds, kind_index, scene.drawing,
                          wall_lines(all_prims), run.seed, label, area, bounding_radius)
+    warnings += _feed_across_loop_warnings(scene, label, placed.pos)
     n = len(placed.kind)
     density = np.array([scene.materials[scene.seeds[kind_names[k]].material].density
                         for k in placed.kind])

@@ -12,7 +12,7 @@ import ezdxf
 import ezdxf.bbox
 import numpy as np
 import pytest
-from shapely.geometry import Polygon
+from shapely.geometry import Point, Polygon
 
 from modeler import SceneError, load_scene
 from modeler.compile import compile_scene
@@ -390,3 +390,16 @@ def test_the_report_never_guesses_the_seed_wheel_or_hides_its_speed(tmp_path):
                in w for w in info.warnings)
     _, info = compiled(tmp_path, BASE)
     assert not any("after its last knot" in w for w in info.warnings)
+
+
+def test_a_feed_region_across_a_part_outline_is_named(tmp_path):
+    """A fill box drawn over the wheel's rim put seeds inside the solid wheel with no word."""
+    box = [0.0, 0.05, 0.06, 0.1]  # m: y 50-100 mm crosses the rim (top at y = 80 mm)
+    model, info = compiled(tmp_path, overrides={"feeds.0.region": box, "feeds.0.count": 12})
+    crossing = [w for w in info.warnings if "crosses the closed wall loop" in w]
+    assert len(crossing) == 1 and "of part wheel (layer WHEEL)" in crossing[0]
+    rim = max(load_scene(tmp_path / "scene.toml").drawing.layer("WHEEL").loops, key=lambda g: g.area)
+    inside = sum(rim.contains(Point(p)) for p in model.pos)
+    assert inside > 0 and f"that wall, {inside} of them inside it" in crossing[0], crossing
+    _, base = compiled(tmp_path)
+    assert not [w for w in base.warnings if "crosses the closed wall loop" in w]
