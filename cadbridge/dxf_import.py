@@ -140,11 +140,22 @@ def load(path, units: str | None = None, *, spline_tol: float | None = None,
                 f"{damaged[0].removesuffix('; read with ezdxf.recover')}: no wall geometry could be "
                 f"recovered (skipped: {skipped}); the file is truncated or corrupt, export it again"
             )
+        paper = sum(1 for layout in doc.layouts if not layout.is_modelspace
+                    for e in layout if e.dxftype() in WALL_TYPES)
+        where = (f"; {paper} such entities are in paper space (a layout): cadbridge reads model "
+                 f"space, move them there in CAD" if paper else "")
         raise CadError(
             f"{spath}: drawing has no geometry (no LINE, ARC, CIRCLE, polyline, ELLIPSE or SPLINE "
-            f"in model space; skipped: {skipped})"
+            f"in model space; skipped: {skipped}){where}"
         )
 
+    for key, name in reader.layer_names.items():
+        table = doc.layers.get(name) if doc.layers.has_entry(name) else None
+        state = ("frozen" if table.is_frozen() else "off") if table is not None and (
+            table.is_frozen() or table.is_off()) else None
+        if state:
+            warnings.append(f"{spath}: layer {name} is {state} in the drawing; its geometry is read "
+                            f"(a scene that maps it gets its walls)")
     layers: dict[str, Layer] = {}
     for key, prims in reader.prims.items():
         name = reader.layer_names[key]
@@ -193,6 +204,7 @@ def _layer_text(name: str) -> str:
 
 
 def _short_handles(handles: list[str], n: int = 4) -> str:
+    handles = list(dict.fromkeys(handles))  # a polyline's pieces share its handle: name it once
     if len(handles) <= n:
         return ", ".join(handles)
     return ", ".join(handles[:n]) + f", ... ({len(handles)} entities)"
@@ -354,6 +366,11 @@ class _Reader:
         layer = _layer_text(e.dxf.get("layer", "0") or "0")
         if parent_layer is not None and layer_key(layer) == "0":
             layer = parent_layer
+        if etype in WALL_TYPES and e.dxf.get("invisible", 0):
+            self._warn(f"{self._where(etype, handle)}: invisible in the drawing; skipped (make it "
+                       f"visible in CAD if it is a wall)")
+            self.skipped[etype] += 1
+            return
         try:
             if etype == "LINE":
                 self._line(e, layer, handle)
@@ -453,6 +470,9 @@ class _Reader:
 
     def _bulged(self, pts, closed: bool, layer, handle, etype: str):
         """Pieces of a polyline given world vertices [(x, y, bulge)] in drawing units."""
+        if closed and len(pts) > 2 and math.hypot(pts[-1][0] - pts[0][0],
+                                                  pts[-1][1] - pts[0][1]) * self.f <= DEGENERATE_TOL:
+            pts = pts[:-1]  # closed and also ending on its first vertex, as many exports write it
         n = len(pts)
         src = Source(layer, handle, etype)
         npieces = n if closed else n - 1

@@ -272,3 +272,37 @@ def test_a_polyline_width_is_named_as_ignored(tmp_path):
     assert f"LWPOLYLINE handle {wide.dxf.handle}: width 4 mm" in ignored[0]
     assert f"LWPOLYLINE handle {taper.dxf.handle}: width 6 mm" in ignored[1]
     assert len(drawing.layer("HOPPER").segments) == 3
+
+
+def test_hidden_geometry_and_harmless_closing_points(tmp_path):
+    """An invisible circle on the wheel layer became a second wheel; frozen / off layers were
+    listed as any other; a closed polyline whose last vertex repeats its first got a "zero-length
+    piece dropped" warning; a drawing only in paper space was called empty."""
+    doc = _doc()
+    doc.layers.add("CONSTR").freeze()
+    doc.layers.add("OLD").off()
+    msp = doc.modelspace()
+    msp.add_circle((0, 0), 50, dxfattribs={"layer": "WHEEL"})
+    ghost = msp.add_circle((0, 0), 40, dxfattribs={"layer": "WHEEL", "invisible": 1})
+    msp.add_line((0, 0), (10, 0), dxfattribs={"layer": "CONSTR"})
+    msp.add_line((0, 5), (10, 5), dxfattribs={"layer": "OLD"})
+    msp.add_lwpolyline([(0, 0), (10, 0), (10, 10), (0, 0)], close=True, dxfattribs={"layer": "FILL"})
+    path = tmp_path / "hidden.dxf"
+    doc.saveas(path)
+    drawing = cadbridge.load(path)
+    assert [a.radius for a in drawing.layer("WHEEL").arcs] == [pytest.approx(50 * MM)]
+    text = "\n".join(drawing.warnings)
+    assert f"CIRCLE handle {ghost.dxf.handle}: invisible in the drawing; skipped" in text
+    assert "layer CONSTR is frozen in the drawing" in text and "layer OLD is off in the drawing" in text
+    assert "zero-length" not in text
+    fill = drawing.layer("FILL")
+    assert len(fill.segments) == 3 and len(fill.loops) == 1
+    assert fill.loops[0].area == pytest.approx(50 * MM * MM, rel=1e-12)
+
+    paper = _doc()
+    paper.layouts.get("Layout1").add_line((0, 0), (10, 0), dxfattribs={"layer": "HOPPER"})
+    ppath = tmp_path / "paper.dxf"
+    paper.saveas(ppath)
+    with pytest.raises(CadError, match=r"1 such entities are in paper space \(a layout\): cadbridge reads "
+                                       r"model space, move them there in CAD"):
+        cadbridge.load(ppath)
