@@ -421,6 +421,17 @@ def compile_scene(scene: Scene):
 
     tabs, pair_detail = _pair_tables(scene, mat_names, normal_law)
     sensor_line, sensor_remove, sensor_names = sensor_arrays(spec.sensors, scene.drawing)
+    walls_of = {lname.lower(): pname for pname, layers in scene.part_layers.items() for lname in layers}
+    for k, (sensor, line) in enumerate(zip(spec.sensors, sensor_line)):
+        x0, y0, x1, y1 = (float(v) for v in line)
+        if (max(x0, x1) < domain[0] or min(x0, x1) > domain[2] or max(y0, y1) < domain[1]
+                or min(y0, y1) > domain[3]):
+            warnings.append(f"{label}: sensors[{k}]: the line ({x0:.4g}, {y0:.4g}) - ({x1:.4g}, {y1:.4g}) m "
+                            f"lies outside the domain box {[round(float(v), 6) for v in domain]}: no seed "
+                            f"can cross it (lengths are in metres)")
+        if sensor.layer is not None and sensor.layer.lower() in walls_of:
+            warnings.append(f"{label}: sensors[{k}].layer: layer {sensor.layer} is also a wall of part "
+                            f"{walls_of[sensor.layer.lower()]}: seeds stop on it and never cross it")
 
     outside = ((placed.pos[:, 0] < domain[0]) | (placed.pos[:, 0] > domain[2])
                | (placed.pos[:, 1] < domain[1]) | (placed.pos[:, 1] > domain[3]))

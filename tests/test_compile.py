@@ -403,3 +403,17 @@ def test_a_feed_region_across_a_part_outline_is_named(tmp_path):
     assert inside > 0 and f"that wall, {inside} of them inside it" in crossing[0], crossing
     _, base = compiled(tmp_path)
     assert not [w for w in base.warnings if "crosses the closed wall loop" in w]
+
+
+def test_a_sensor_no_seed_can_cross_is_named(tmp_path):
+    """A counting line in millimetres typed as metres, or drawn on a wall layer, counted nothing and
+    the report said only "0 crossed"."""
+    text = edit(BASE, 'layer = "SENSOR"\nremove', 'line = [-100.0, -80.0, 100.0, -80.0]\nremove')
+    _, info = compiled(tmp_path, text)
+    assert any("sensors[0]: the line (-100, -80) - (100, -80) m lies outside the domain box" in w
+               for w in info.warnings), info.warnings
+    text = edit(BASE, 'layers = ["HOUSING", "hopper", "BAFFLE"]', 'layers = ["HOUSING", "hopper", "BAFFLE", "SENSOR"]')
+    _, info = compiled(tmp_path, text)
+    assert any("sensors[0].layer: layer SENSOR is also a wall of part housing" in w for w in info.warnings)
+    _, info = compiled(tmp_path)
+    assert not any("sensors[0]" in w for w in info.warnings)
