@@ -189,8 +189,17 @@ def load(path, units: str | None = None, *, spline_tol: float | None = None,
                 f"{g.handles[0]} and {g.handles[1]} nearly closes (gap_tol {gap_tol * 1e3:.3g} mm)"
             )
         layers[name] = layer
+    empty = {}
+    for key, kinds in reader.layer_skips.items():
+        if key not in reader.prims:
+            empty[reader._table_names.get(key, reader.skip_names[key])] = ", ".join(
+                f"{n} {t}" for t, n in sorted(kinds.items()))
+    for key, name in reader._table_names.items():
+        if key not in reader.prims and key not in reader.layer_skips:
+            empty[name] = "nothing"
     return Drawing(path=spath, source_units=source_units, layers=layers,
-                   skipped=dict(sorted(reader.skipped.items())), warnings=warnings)
+                   skipped=dict(sorted(reader.skipped.items())), warnings=warnings,
+                   empty_layers=empty)
 
 
 def _layer_text(name: str) -> str:
@@ -313,6 +322,9 @@ class _Reader:
         self.warnings: list[str] = []
         self._table_names = {}
         self._degenerate_checked: set[str] = set()  # blocks cleared by _drop_degenerate_round
+        # per layer key: entity type -> count of what was read there but gave no wall
+        self.layer_skips: dict[str, dict] = defaultdict(lambda: defaultdict(int))
+        self.skip_names: dict[str, str] = {}  # layer key -> the name as first written
         for lay in doc.layers:
             name = _layer_text(lay.dxf.name)
             self._table_names.setdefault(layer_key(name), name)
@@ -370,7 +382,10 @@ class _Reader:
             self._warn(f"{self._where(etype, handle)}: invisible in the drawing; skipped (make it "
                        f"visible in CAD if it is a wall)")
             self.skipped[etype] += 1
+            self.layer_skips[layer_key(layer)][f"invisible {etype}"] += 1
+            self.skip_names.setdefault(layer_key(layer), layer)
             return
+        n_before = sum(len(v) for v in self.prims.values())
         try:
             if etype == "LINE":
                 self._line(e, layer, handle)
@@ -390,6 +405,11 @@ class _Reader:
                 self._insert(e, layer, handle)
             else:
                 self._skip(etype, handle)
+            if etype != "INSERT" and sum(len(v) for v in self.prims.values()) == n_before:
+                # read here but no wall came of it: skipped, or degenerate (zero length ...)
+                self.layer_skips[layer_key(layer)][etype if etype not in WALL_TYPES
+                                                  else f"degenerate {etype}"] += 1
+                self.skip_names.setdefault(layer_key(layer), layer)
         except CadError:
             raise
         except Exception as exc:  # malformed entity data that ezdxf did not catch

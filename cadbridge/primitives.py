@@ -536,6 +536,8 @@ class Drawing:
         skipped: DXF entity type -> count of entities that carry no wall geometry (TEXT, HATCH ...).
         warnings: one-line messages (recovered file, degenerate entities, near gaps, overridden
             units).
+        empty_layers: layer name (as written) -> what it holds instead of wall geometry ("1 TEXT,
+            1 HATCH", "nothing"), for the drawing's other layers (its layer table and entities).
     """
 
     path: str
@@ -543,6 +545,7 @@ class Drawing:
     layers: dict
     skipped: dict = field(default_factory=dict)
     warnings: list = field(default_factory=list)
+    empty_layers: dict = field(default_factory=dict)
 
     def layer(self, name: str) -> Layer:
         """The layer called `name`, case-insensitively; CadError naming the known layers if none."""

@@ -49,6 +49,14 @@ def layer_primitives(layer) -> list:
 
 
 def _missing_layer(label, where, name, drawing, drawing_path):
+    from cadbridge.primitives import layer_key
+
+    held = {layer_key(k): (k, v) for k, v in getattr(drawing, "empty_layers", {}).items()}
+    if layer_key(name) in held:  # in the drawing, but nothing there is a wall
+        written, what = held[layer_key(name)]
+        raise SceneError(f'{label}: {where}: layer "{written}" of drawing {Path(drawing_path).name} '
+                         f"holds no wall geometry ({what}); draw it with lines, arcs, circles, "
+                         f"polylines, ellipses or splines")
     names = sorted(drawing.layers)
     raise SceneError(f'{label}: {where}: layer "{name}" not in drawing {Path(drawing_path).name}'
                      f"{suggest(name, names)} (layers: {', '.join(names) or 'none'})")

@@ -200,6 +200,30 @@ def test_a_misspelt_seed_preset_is_named_as_the_preset(tmp_path):
                         'brush, maize, pmma, rubber, soybean, steel, wheat)'), msg
 
 
+def test_a_layer_without_walls_is_not_called_missing(tmp_path):
+    """A layer that holds only text, or only a zero-length line, was "not in drawing"."""
+    import ezdxf
+
+    path = make_scene(tmp_path, edit(BASE, 'layers = ["HOUSING", "hopper", "BAFFLE"]',
+                                     'layers = ["HOUSING", "hopper", "BAFFLE", "BRUSH", "GUIDE"]'))
+    dxf = tmp_path / "meter.dxf"
+    doc = ezdxf.readfile(dxf)
+    doc.modelspace().add_text("brush to be drawn", dxfattribs={"layer": "BRUSH"})
+    doc.modelspace().add_line((0, 0), (0, 0), dxfattribs={"layer": "GUIDE"})
+    doc.saveas(dxf)
+    with pytest.raises(SceneError) as exc:
+        load_scene(path)
+    assert str(exc.value).endswith('parts.housing.layers[3]: layer "BRUSH" of drawing meter.dxf holds no '
+                                   "wall geometry (1 TEXT); draw it with lines, arcs, circles, polylines, "
+                                   "ellipses or splines"), str(exc.value)
+    doc.modelspace().delete_entity(next(iter(doc.modelspace().query("TEXT[layer=='BRUSH']"))))
+    doc.modelspace().add_line((0, 0), (10, 0), dxfattribs={"layer": "BRUSH"})
+    doc.saveas(dxf)
+    with pytest.raises(SceneError, match=r'layer "GUIDE" of drawing meter.dxf holds no wall geometry '
+                                         r"\(1 degenerate LINE\)"):
+        load_scene(path)
+
+
 def test_integer_required(tmp_path):
     msg = error_of(tmp_path, edit(BASE, "count = 20", "count = 30.5"))
     assert msg.endswith("feeds[0].count: expected an integer, got 30.5")
