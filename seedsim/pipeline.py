@@ -105,8 +105,9 @@ def _default_out(scene_path: Path) -> Path:
 class _StopFlag:
     """Set by SIGINT/SIGTERM; the engine polls it between chunks and returns cleanly."""
 
-    def __init__(self) -> None:
+    def __init__(self, quiet: bool = True) -> None:
         self.raised = False
+        self.quiet = quiet
         self._old: dict = {}
 
     def __call__(self) -> bool:
@@ -116,6 +117,9 @@ class _StopFlag:
         if self.raised:  # a second Ctrl-C: the user insists
             raise KeyboardInterrupt
         self.raised = True
+        if not self.quiet:  # the engine may still be compiling (minutes from an empty cache)
+            print("\nseedsim: stopping at the next chunk of steps (after compiling, on a first run); "
+                  "Ctrl-C again stops at once", file=sys.stderr, flush=True)
 
     def __enter__(self):
         for sig in (signal.SIGINT, signal.SIGTERM):
@@ -354,7 +358,7 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
     label = Path(scene_path).stem if scene_path else run_dir.name
     result = None
     try:
-        with _StopFlag() as stop, _Progress(model.duration, quiet, label) as progress:
+        with _StopFlag(quiet) as stop, _Progress(model.duration, quiet, label) as progress:
             result = simulate(model, on_frame=on_frame, on_events=on_events, max_steps=max_steps,
                               stop=stop, resume=resume_state)
     except KeyboardInterrupt:
