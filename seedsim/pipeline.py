@@ -105,13 +105,14 @@ def _default_out(scene_path: Path) -> Path:
 class _StopFlag:
     """Set by SIGINT/SIGTERM; the engine polls it between chunks and returns cleanly."""
 
-    def __init__(self, quiet: bool = True) -> None:
+    def __init__(self, quiet: bool = True, also=None) -> None:
         self.raised = False
         self.quiet = quiet
+        self.also = also  # another stop request to honour (a sweep worker's Ctrl-C)
         self._old: dict = {}
 
     def __call__(self) -> bool:
-        return self.raised
+        return self.raised or (self.also is not None and bool(self.also()))
 
     def _handler(self, signum, frame):  # noqa: ARG002 - signal signature
         if self.raised:  # a second Ctrl-C: the user insists
@@ -247,7 +248,7 @@ def _print_warnings(warnings) -> None:
 
 
 def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=True, quiet=False,
-              resume=None, overwrite=False, keep=True, warn=None) -> RunOutcome:
+              resume=None, overwrite=False, keep=True, warn=None, stop=None) -> RunOutcome:
     """Run one scene end to end.
 
     Args:
@@ -264,6 +265,8 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
         keep: False runs in a temporary directory that is deleted afterwards (smoke tests).
         warn: print the drawing's and the scene's warnings to stderr (default: unless quiet);
             they are in run.json "warnings" and the report either way.
+        stop: a callable polled with the run's own Ctrl-C flag; True stops the run as
+            "interrupted" (a sweep worker's Ctrl-C that came before the simulation started).
     """
     from reports.run_io import RunWriter, open_run
     from solver.engine import simulate
@@ -358,12 +361,14 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
     label = Path(scene_path).stem if scene_path else run_dir.name
     result = None
     try:
-        with _StopFlag(quiet) as stop, _Progress(model.duration, quiet, label) as progress:
+        with _StopFlag(quiet, stop) as stop_flag, _Progress(model.duration, quiet, label) as progress:
             result = simulate(model, on_frame=on_frame, on_events=on_events, max_steps=max_steps,
-                              stop=stop, resume=resume_state)
+                              stop=stop_flag, resume=resume_state)
     except KeyboardInterrupt:
+        before = float(meta.get("wall_s") or 0.0) if resume is not None else 0.0
+        more = {"segments": int(meta.get("segments") or 1) + 1} if resume is not None else {}
         writer.finish("interrupted", "interrupted by the user (second Ctrl-C)",
-                      wall_s=time.perf_counter() - t_wall)
+                      wall_s=before + time.perf_counter() - t_wall, **more)
         raise
     except Exception as exc:
         writer.finish("failed", f"{type(exc).__name__}: {exc}", wall_s=time.perf_counter() - t_wall)

@@ -357,6 +357,7 @@ def _rereport(run_path: Path, meta: dict, info: dict, report: bool) -> str | Non
         return None
     meta["report"] = now
     write_json_atomic(run_path / "run.json", meta)
+    pipeline._drop_report_files(run_path)  # they were made under the old settings
     if report:
         pipeline.build_report(run_path)
     return diff
@@ -365,6 +366,11 @@ def _rereport(run_path: Path, meta: dict, info: dict, report: bool) -> str | Non
 #: a local worker process of `run_sweep` (``pool``), and whether a variant of it was interrupted
 #: (``stopped``: Ctrl-C; the variants still queued for it then do not start)
 _LOCAL_WORKER = {"pool": False, "stopped": False}
+
+
+def _worker_stopped() -> bool:
+    """True once this local worker got a Ctrl-C (`_init_worker`)."""
+    return _LOCAL_WORKER["stopped"]
 
 
 def run_variant(base: str, variant: Variant, run_dir: str, max_steps=None, report=True) -> VariantResult:
@@ -418,6 +424,9 @@ def _run_variant(base: str, variant: Variant, run_dir: str, max_steps=None, repo
                     note = ("already finished; not rerun" if told is None else
                             f"already finished; not rerun; report settings changed ({told}), "
                             f"{'report written again' if report else 'run.json updated'}")
+                    if told is None and report and not (run_path / "report.html").exists():
+                        pipeline.build_report(run_path)  # kept by an earlier --no-report sweep
+                        note += "; report written"
                     return VariantResult(variant.name, "finished", note, str(run_path),
                                          time.perf_counter() - t0 if told else 0.0)
                 why = f"{changed}; rerun"
@@ -425,12 +434,12 @@ def _run_variant(base: str, variant: Variant, run_dir: str, max_steps=None, repo
                 changed, _ = _model_changed(base, overrides, meta, "started")
                 if changed is None:
                     out = pipeline.run_scene(None, resume=run_path, max_steps=max_steps,
-                                             report=report, quiet=True)
+                                             report=report, quiet=True, stop=_worker_stopped)
                     return VariantResult(variant.name, out.status, out.message or "resumed",
                                          str(run_path), time.perf_counter() - t0)
                 why = f"{changed}; rerun from the start"
         out = pipeline.run_scene(base, out=run_path, overrides=overrides, max_steps=max_steps,
-                                 report=report, quiet=True, overwrite=True)
+                                 report=report, quiet=True, overwrite=True, stop=_worker_stopped)
         message = "; ".join(m for m in (why, out.message) if m)
         return VariantResult(variant.name, out.status, message, str(run_path),
                              time.perf_counter() - t0)
@@ -449,11 +458,15 @@ def _init_worker() -> None:
     # One Numba thread per worker process: the sweep's parallelism is across variants.
     os.environ.setdefault("NUMBA_NUM_THREADS", "1")
     os.environ.setdefault("MPLBACKEND", "Agg")
-    # Ctrl-C reaches the workers too: a running variant stops as "interrupted" (run_scene's own
-    # handler); an idle worker ignores it and is shut down by the sweep
+    # Ctrl-C reaches the workers too: a simulating variant stops as "interrupted" (run_scene's own
+    # handler); one still compiling or loading stops at its first chunk (the flag below, which
+    # run_scene polls), and no variant starts after it
     import signal
 
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    def _stop(signum, frame):  # noqa: ARG001 - signal signature
+        _LOCAL_WORKER["stopped"] = True
+
+    signal.signal(signal.SIGINT, _stop)
     _LOCAL_WORKER["pool"] = True
 
 
@@ -527,7 +540,10 @@ def run_sweep(sweep_file, *, out=None, workers=None, scheduler=None, max_steps=N
         except KeyboardInterrupt:
             # Ctrl-C: no queued variant starts; the running ones stop as "interrupted" (the terminal
             # sends them the same SIGINT) or finish, and what is known is kept
-            pool.shutdown(wait=True, cancel_futures=True)
+            try:
+                pool.shutdown(wait=True, cancel_futures=True)
+            except KeyboardInterrupt:  # a second Ctrl-C: stop waiting for the workers
+                pool.shutdown(wait=False, cancel_futures=True)
             done = {r.name for r in results}
             for (v, _), fut in zip(jobs, futs):
                 if v.name not in done and fut.done() and not fut.cancelled() and fut.exception() is None:
