@@ -149,13 +149,11 @@ def load(path, units: str | None = None, *, spline_tol: float | None = None,
             f"in model space; skipped: {skipped}){where}"
         )
 
+    hidden = {}
     for key, name in reader.layer_names.items():
         table = doc.layers.get(name) if doc.layers.has_entry(name) else None
-        state = ("frozen" if table.is_frozen() else "off") if table is not None and (
-            table.is_frozen() or table.is_off()) else None
-        if state:
-            warnings.append(f"{spath}: layer {name} is {state} in the drawing; its geometry is read "
-                            f"(a scene that maps it gets its walls)")
+        if table is not None and (table.is_frozen() or table.is_off()):
+            hidden[name] = "frozen" if table.is_frozen() else "off"
     layers: dict[str, Layer] = {}
     for key, prims in reader.prims.items():
         name = reader.layer_names[key]
@@ -199,7 +197,7 @@ def load(path, units: str | None = None, *, spline_tol: float | None = None,
             empty[name] = "nothing"
     return Drawing(path=spath, source_units=source_units, layers=layers,
                    skipped=dict(sorted(reader.skipped.items())), warnings=warnings,
-                   empty_layers=empty)
+                   empty_layers=empty, hidden_layers=hidden)
 
 
 def _layer_text(name: str) -> str:

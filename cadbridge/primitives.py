@@ -538,6 +538,7 @@ class Drawing:
             units).
         empty_layers: layer name (as written) -> what it holds instead of wall geometry ("1 TEXT,
             1 HATCH", "nothing"), for the drawing's other layers (its layer table and entities).
+        hidden_layers: layer name -> "frozen" or "off", for layers with geometry hidden in CAD.
     """
 
     path: str
@@ -546,6 +547,7 @@ class Drawing:
     skipped: dict = field(default_factory=dict)
     warnings: list = field(default_factory=list)
     empty_layers: dict = field(default_factory=dict)
+    hidden_layers: dict = field(default_factory=dict)
 
     def layer(self, name: str) -> Layer:
         """The layer called `name`, case-insensitively; CadError naming the known layers if none."""

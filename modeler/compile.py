@@ -83,16 +83,19 @@ def _part_gap_warnings(scene: Scene, label: str) -> list:
         if len(lnames) < 2:
             continue
         layers = {n: scene.drawing.layer(n) for n in lnames}
-        geoms = {}
+        lines, owner = [], []  # every chain of the part as a polyline (0.1 um chords), and its layer
         for n, lay in layers.items():
-            lines = [shapely.LineString(c.points(1e-6)) for c in [*lay.chains, *lay.closed_chains]]
-            geoms[n] = shapely.MultiLineString(lines) if lines else None
+            for c in [*lay.chains, *lay.closed_chains]:
+                lines.append(shapely.LineString(c.points(1e-7)))
+                owner.append(n)
+        tree = shapely.STRtree(lines)
         for n, lay in layers.items():
             for chain in lay.chains:
                 for end, prim in ((chain.start_point, chain.primitives[0]),
                                   (chain.end_point, chain.primitives[-1])):
                     pt = shapely.Point(float(end[0]), float(end[1]))
-                    near = [(g.distance(pt), m) for m, g in geoms.items() if m != n and g is not None]
+                    near = [(shapely.distance(lines[i], pt), owner[i])
+                            for i in tree.query(pt.buffer(NEAR_GAP_TOL)) if owner[i] != n]
                     if not near:
                         continue
                     d, m = min(near)
@@ -104,21 +107,25 @@ def _part_gap_warnings(scene: Scene, label: str) -> list:
     return out
 
 
-def _feed_across_loop_warnings(scene: Scene, label: str, pos) -> list:
+def _feed_across_loop_warnings(scene: Scene, label: str, pos, feed_of=None) -> list:
     """A feed region that crosses a closed wall loop of a part (a fill box drawn over the wheel):
     seeds are placed on both sides of that wall, some inside the part's solid outline. A region
     wholly inside a loop (the chamber of an inner-cell drum) or wholly outside is not named.
-    pos (N, 2) [m]: the seeds as placed."""
+    pos (N, 2) [m]: the seeds as placed; feed_of (N,): each one's feed index."""
     import shapely
 
     out = []
-    pts = shapely.points(np.asarray(pos, dtype=float).reshape(-1, 2)) if len(pos) else None
+    pos = np.asarray(pos, dtype=float).reshape(-1, 2)
     for k, feed in enumerate(scene.spec.feeds):
         region = region_polygon(feed.region, scene.drawing)
+        mine = pos[np.asarray(feed_of) == k] if feed_of is not None else pos
+        pts = shapely.points(mine) if len(mine) else None
         for pname, lnames in scene.part_layers.items():
             for lname in lnames:
                 for loop in scene.drawing.layer(lname).loops:
-                    if not region.intersects(loop.exterior):
+                    # across, not flush against it: region area on both sides of the outline
+                    eps = 1e-9 * max(region.area, 1e-12)
+                    if not (region.intersection(loop).area > eps and region.difference(loop).area > eps):
                         continue
                     inside = int(shapely.contains(loop, pts).sum()) if pts is not None else 0
                     out.append(f"{label}: feeds[{k}].region crosses the closed wall loop of part {pname} "
@@ -133,7 +140,7 @@ def _walls(scene: Scene, mat_index: dict):
 
     kinds, params, part, mat, layer = [], [], [], [], []
     prims_by_part = {}
-    duplicates = []
+    duplicates = {}  # (part, layer, handle, entity, first handle, first layer) -> pieces
     for p, (pname, pspec) in enumerate(scene.spec.parts.items()):
         prims = []
         seen = {}
@@ -142,11 +149,9 @@ def _walls(scene: Scene, mat_index: dict):
                 key = _wall_key(prim)
                 if key in seen:  # drawn twice: two walls in one place push with twice the stiffness
                     first, first_layer = seen[key]
-                    where = "" if first_layer == lname else f" on layer {first_layer}"
-                    duplicates.append(
-                        f"{scene.label}: parts.{pname}: layer {lname} handle {prim.source.handle} draws "
-                        f"the same {prim.source.entity} as handle {first.source.handle}{where}; the "
-                        f"copy is left out (a wall drawn twice would push seeds with twice its stiffness)")
+                    pair = (pname, lname, prim.source.handle, prim.source.entity, first.source.handle,
+                            first_layer)
+                    duplicates[pair] = duplicates.get(pair, 0) + 1
                     continue
                 seen[key] = (prim, lname)
                 prims.append(prim)
@@ -170,8 +175,16 @@ def _walls(scene: Scene, mat_index: dict):
             params.append(row)
             part.append(p)
             mat.append(mat_index[pspec.material])
+    told = []
+    for (pname, lname, handle, entity, first, first_layer), n in duplicates.items():
+        where = "" if first_layer == lname else f" on layer {first_layer}"
+        what = (f"draws {n} piece{'s' if n > 1 else ''} of itself twice" if first == handle else
+                f"draws the same {entity} as handle {first}{where}"
+                + (f" ({n} pieces)" if n > 1 else ""))
+        told.append(f"{scene.label}: parts.{pname}: layer {lname} handle {handle} {what}; the copy is "
+                    f"left out (a wall drawn twice would push seeds with twice its stiffness)")
     out = (np.asarray(kinds, dtype=np.int64), np.asarray(params, dtype=np.float64).reshape(-1, 8),
-           np.asarray(part, dtype=np.int64), np.asarray(mat, dtype=np.int64), prims_by_part, duplicates)
+           np.asarray(part, dtype=np.int64), np.asarray(mat, dtype=np.int64), prims_by_part, told)
     _check_joints(scene, out[0], out[1], out[2], layer)
     return out
 
@@ -391,7 +404,12 @@ def compile_scene(scene: Scene):
     wall_kind, wall_params, wall_part, wall_material, prims_by_part, duplicates = _walls(scene, mat_index)
     part_motion, part_center, part_t, part_omega, part_vel = _parts(scene, prims_by_part)
 
-    warnings = (list(scene.drawing.warnings) + _region_wall_warnings(scene, label)
+    hidden = getattr(scene.drawing, "hidden_layers", {})
+    used = {n for names in scene.part_layers.values() for n in names}
+    warnings = (list(scene.drawing.warnings)
+                + [f"{label}: layer {n} is {hidden[n]} in the drawing; the scene maps it, so its walls "
+                   f"are in the model" for n in sorted(used) if n in hidden]
+                + _region_wall_warnings(scene, label)
                 + _part_gap_warnings(scene, label) + duplicates)
     # domain (before the feeds: a region outside it is the mistake to name, not its capacity)
     every = [p for layer in scene.drawing.layers.values() for p in layer_primitives(layer)]
@@ -410,7 +428,7 @@ def compile_scene(scene: Scene):
     all_prims = [p for prims in prims_by_part.values() for p in prims]
     placed = place_feeds(spec.feeds, scene.seeds, kind_index, scene.drawing,
                          wall_lines(all_prims), run.seed, label, area, bounding_radius)
-    warnings += _feed_across_loop_warnings(scene, label, placed.pos)
+    warnings += _feed_across_loop_warnings(scene, label, placed.pos, getattr(placed, "feed", None))
     n = len(placed.kind)
     density = np.array([scene.materials[scene.seeds[kind_names[k]].material].density
                         for k in placed.kind])
@@ -522,8 +540,10 @@ def compile_scene(scene: Scene):
     wheel_rpm = steady_rpm(spec.parts[wheel].motion) if wheel is not None else None
     motion = spec.parts[wheel].motion if wheel is not None else None
     if motion is not None and motion.kind == "rotate" and motion.table is not None:
-        speeds = [abs(r) for _, r in motion.table]  # (a ramp is a start-up: its end speed is meant)
-        if max(speeds) - min(speeds) > 1e-9 * max(speeds + [1.0]):
+        # a start from rest is not named (its end speed is meant); another speed on the way is
+        speeds = [abs(r) for _, r in motion.table]
+        if any(v > 0.0 and abs(v - wheel_rpm) > 1e-9 * max(speeds) for v in speeds) or (
+                wheel_rpm == 0.0 and max(speeds) > 0.0):
             warnings.append(f"{label}: parts.{wheel}.motion: the report judges every spacing by the "
                             f"wheel's speed after its last knot, {wheel_rpm:g} r/min (Xr = v / (rpm/60 "
                             f"cells)); seeds sown while it ran at another speed are judged by it too")

@@ -293,7 +293,7 @@ def test_hidden_geometry_and_harmless_closing_points(tmp_path):
     assert [a.radius for a in drawing.layer("WHEEL").arcs] == [pytest.approx(50 * MM)]
     text = "\n".join(drawing.warnings)
     assert f"CIRCLE handle {ghost.dxf.handle}: invisible in the drawing; skipped" in text
-    assert "layer CONSTR is frozen in the drawing" in text and "layer OLD is off in the drawing" in text
+    assert drawing.hidden_layers == {"CONSTR": "frozen", "OLD": "off"} and "CONSTR" not in text
     assert "zero-length" not in text
     fill = drawing.layer("FILL")
     assert len(fill.segments) == 3 and len(fill.loops) == 1

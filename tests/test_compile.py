@@ -390,6 +390,8 @@ def test_the_report_never_guesses_the_seed_wheel_or_hides_its_speed(tmp_path):
                in w for w in info.warnings)
     _, info = compiled(tmp_path, BASE)
     assert not any("after its last knot" in w for w in info.warnings)
+    _, info = compiled(tmp_path, edit(BASE, "rpm = 30.0", "table = [[0.0, 0.0], [0.5, 30.0]]"))  # a start-up
+    assert not any("after its last knot" in w for w in info.warnings)
 
 
 def test_a_feed_region_across_a_part_outline_is_named(tmp_path):
@@ -417,3 +419,19 @@ def test_a_sensor_no_seed_can_cross_is_named(tmp_path):
     assert any("sensors[0].layer: layer SENSOR is also a wall of part housing" in w for w in info.warnings)
     _, info = compiled(tmp_path)
     assert not any("sensors[0]" in w for w in info.warnings)
+
+
+def test_a_part_on_a_frozen_layer_is_named(tmp_path):
+    """Frozen or off in CAD, mapped by the scene: its walls are in the model, and the run says so;
+    a hidden layer the scene does not use is not named."""
+    path = make_scene(tmp_path)
+    doc = ezdxf.readfile(tmp_path / "meter.dxf")
+    for name, hide in (("HOPPER", "freeze"), ("NOTES", "off")):  # NOTES: not a wall of the scene
+        table = doc.layers.get(name) if doc.layers.has_entry(name) else doc.layers.add(name)
+        getattr(table, hide)()
+    doc.saveas(tmp_path / "meter.dxf")
+    scene = load_scene(path)
+    _, info = compile_scene(scene)
+    hidden = [w for w in info.warnings if "in the drawing; the scene maps it" in w]
+    assert hidden == [f"{scene.label}: layer HOPPER is frozen in the drawing; the scene maps it, so its "
+                      "walls are in the model"]
