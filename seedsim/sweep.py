@@ -505,10 +505,15 @@ def run_sweep(sweep_file, *, out=None, workers=None, scheduler=None, max_steps=N
     check_variants(sweep_file, base, variants)
     client = _connect(scheduler) if scheduler else None  # before anything is written
     sweep_dir = Path(out) if out else Path("runs") / name
-    sweep_dir.mkdir(parents=True, exist_ok=True)
-    (sweep_dir / "sweep.json").write_text(json.dumps({
-        "sweep_file": str(Path(sweep_file).resolve()), "base": str(base),
-        "variants": [v.__dict__ for v in variants]}, indent=2, default=str))
+    try:
+        sweep_dir.mkdir(parents=True, exist_ok=True)
+        (sweep_dir / "sweep.json").write_text(json.dumps({
+            "sweep_file": str(Path(sweep_file).resolve()), "base": str(base),
+            "variants": [v.__dict__ for v in variants]}, indent=2, default=str))
+    except BaseException:
+        if client is not None:
+            client.close()
+        raise
     jobs = [(v, str((sweep_dir / v.name).resolve())) for v in variants]
     results: list[VariantResult] = []
 
@@ -545,9 +550,14 @@ def run_sweep(sweep_file, *, out=None, workers=None, scheduler=None, max_steps=N
             except KeyboardInterrupt:  # a second Ctrl-C: stop waiting for the workers
                 pool.shutdown(wait=False, cancel_futures=True)
             done = {r.name for r in results}
-            for (v, _), fut in zip(jobs, futs):
-                if v.name not in done and fut.done() and not fut.cancelled() and fut.exception() is None:
+            for (v, d), fut in zip(jobs, futs):
+                if v.name in done or not fut.done() or fut.cancelled():
+                    continue
+                if fut.exception() is None:
                     note(fut.result())
+                else:  # the worker itself died (a Ctrl-C before it was ready): say so
+                    exc = fut.exception()
+                    note(VariantResult(v.name, "failed", f"{type(exc).__name__}: {exc}", d, 0.0))
             _write_results(sweep_dir, variants, results)
             if not quiet:
                 print(f"sweep interrupted: {len(results)} of {len(jobs)} variants reported; run the same "
