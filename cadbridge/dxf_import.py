@@ -314,6 +314,7 @@ class _Reader:
         self.f = factor
         self.spline_tol_du = spline_tol / factor  # in drawing units
         self.prims: dict[str, list] = defaultdict(list)
+        self.n_prims = 0  # primitives added so far (an entity that adds none gave no wall)
         self.layer_names: dict[str, str] = {}
         self.skipped: dict[str, int] = defaultdict(int)
         self.shape_skips: dict[str, list[str]] = defaultdict(list)
@@ -336,6 +337,7 @@ class _Reader:
         if key not in self.layer_names:
             self.layer_names[key] = self._table_names.get(key, layer)
         self.prims[key].append(prim)
+        self.n_prims += 1
 
     def _warn(self, msg: str) -> None:
         self.warnings.append(msg)
@@ -383,7 +385,7 @@ class _Reader:
             self.layer_skips[layer_key(layer)][f"invisible {etype}"] += 1
             self.skip_names.setdefault(layer_key(layer), layer)
             return
-        n_before = sum(len(v) for v in self.prims.values())
+        n_before = self.n_prims
         try:
             if etype == "LINE":
                 self._line(e, layer, handle)
@@ -403,7 +405,7 @@ class _Reader:
                 self._insert(e, layer, handle)
             else:
                 self._skip(etype, handle)
-            if etype != "INSERT" and sum(len(v) for v in self.prims.values()) == n_before:
+            if etype != "INSERT" and self.n_prims == n_before:
                 # read here but no wall came of it: skipped, or degenerate (zero length ...)
                 self.layer_skips[layer_key(layer)][etype if etype not in WALL_TYPES
                                                   else f"degenerate {etype}"] += 1

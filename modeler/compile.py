@@ -53,17 +53,40 @@ class CompileInfo(dict):
             raise AttributeError(key) from None
 
 
+def _part_of_layer(scene: Scene) -> dict:
+    """Lower-cased layer name -> the part whose wall it is."""
+    return {lname.lower(): pname for pname, layers in scene.part_layers.items() for lname in layers}
+
+
 def _region_wall_warnings(scene: Scene, label: str) -> list:
     """A feed region drawn on a layer that is also a part's wall: the seeds start inside that
     closed wall loop and can leave it only if it opens (intended for a drum; usually the FILL
     layer mapped by mistake)."""
     out = []
-    walls = {lname.lower(): pname for pname, layers in scene.part_layers.items() for lname in layers}
+    walls = _part_of_layer(scene)
     for k, feed in enumerate(scene.spec.feeds):
         if isinstance(feed.region, str) and feed.region.lower() in walls:
             out.append(f"{label}: feeds[{k}].region: layer {feed.region} is also a wall of part "
                        f"{walls[feed.region.lower()]}: its seeds start inside that closed wall "
                        f"loop (meant for a drum? else draw the region on a layer of its own)")
+    return out
+
+
+def _sensor_warnings(scene: Scene, label: str, sensor_line, domain) -> list:
+    """A sensor no seed can cross: its line (S, 4) [m] outside the domain box (4,) [m] (millimetres
+    typed as metres), or drawn on a layer that is also a wall."""
+    out = []
+    walls = _part_of_layer(scene)
+    for k, (sensor, line) in enumerate(zip(scene.spec.sensors, sensor_line)):
+        x0, y0, x1, y1 = (float(v) for v in line)
+        if (max(x0, x1) < domain[0] or min(x0, x1) > domain[2] or max(y0, y1) < domain[1]
+                or min(y0, y1) > domain[3]):
+            out.append(f"{label}: sensors[{k}]: the line ({x0:.4g}, {y0:.4g}) - ({x1:.4g}, {y1:.4g}) m "
+                       f"lies outside the domain box {[round(float(v), 6) for v in domain]}: no seed "
+                       f"can cross it (lengths are in metres)")
+        if sensor.layer is not None and sensor.layer.lower() in walls:
+            out.append(f"{label}: sensors[{k}].layer: layer {sensor.layer} is also a wall of part "
+                       f"{walls[sensor.layer.lower()]}: seeds stop on it and never cross it")
     return out
 
 
@@ -439,17 +462,7 @@ def compile_scene(scene: Scene):
 
     tabs, pair_detail = _pair_tables(scene, mat_names, normal_law)
     sensor_line, sensor_remove, sensor_names = sensor_arrays(spec.sensors, scene.drawing)
-    walls_of = {lname.lower(): pname for pname, layers in scene.part_layers.items() for lname in layers}
-    for k, (sensor, line) in enumerate(zip(spec.sensors, sensor_line)):
-        x0, y0, x1, y1 = (float(v) for v in line)
-        if (max(x0, x1) < domain[0] or min(x0, x1) > domain[2] or max(y0, y1) < domain[1]
-                or min(y0, y1) > domain[3]):
-            warnings.append(f"{label}: sensors[{k}]: the line ({x0:.4g}, {y0:.4g}) - ({x1:.4g}, {y1:.4g}) m "
-                            f"lies outside the domain box {[round(float(v), 6) for v in domain]}: no seed "
-                            f"can cross it (lengths are in metres)")
-        if sensor.layer is not None and sensor.layer.lower() in walls_of:
-            warnings.append(f"{label}: sensors[{k}].layer: layer {sensor.layer} is also a wall of part "
-                            f"{walls_of[sensor.layer.lower()]}: seeds stop on it and never cross it")
+    warnings += _sensor_warnings(scene, label, sensor_line, domain)
 
     outside = ((placed.pos[:, 0] < domain[0]) | (placed.pos[:, 0] > domain[2])
                | (placed.pos[:, 1] < domain[1]) | (placed.pos[:, 1] > domain[3]))

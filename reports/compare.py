@@ -274,7 +274,8 @@ def write_comparison(run_dirs, out_dir, *, labels=None, standard: str | None = N
     for p in run_dirs:
         key = Path(p).resolve()
         if key in seen:
-            raise ReportError(f"comparison: {p} is given twice (as {seen[key]} too)")
+            also = "" if str(seen[key]) == str(p) else f" (as {seen[key]} too)"
+            raise ReportError(f"comparison: {p} is given twice{also}")
         seen[key] = p
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
