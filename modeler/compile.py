@@ -33,6 +33,7 @@ from modeler.errors import SceneError
 from modeler.feeds import place_feeds, region_polygon, wall_lines
 from modeler.materials import EPS_IMPACT, G_STANDARD, auto_kn, elastic_kn
 from modeler.motion import count_cells, detect_center, motion_table, steady_rpm
+from modeler.overlaps import trim_overlaps
 from modeler.scene import NORMAL_LAWS, Scene
 from modeler.sensors import sensor_arrays
 
@@ -164,8 +165,9 @@ def _walls(scene: Scene, mat_index: dict):
     kinds, params, part, mat, layer = [], [], [], [], []
     prims_by_part = {}
     duplicates = {}  # (part, layer, handle, entity, first handle, first layer) -> pieces
+    overlapping = []  # (part, layer, handle, entity, first handle, first layer, pieces, metres cut)
     for p, (pname, pspec) in enumerate(scene.spec.parts.items()):
-        prims = []
+        prims, part_layers = [], []
         seen = {}
         for lname in scene.part_layers[pname]:
             for prim in layer_primitives(scene.drawing.layers[lname]):
@@ -178,7 +180,11 @@ def _walls(scene: Scene, mat_index: dict):
                     continue
                 seen[key] = (prim, lname)
                 prims.append(prim)
-                layer.append(lname)
+                part_layers.append(lname)
+        prims, part_layers, cut = trim_overlaps(prims, part_layers)
+        for (lname, handle, entity, first, first_layer), (pieces, metres) in cut.items():
+            overlapping.append((pname, lname, handle, entity, first, first_layer, pieces, metres))
+        layer.extend(part_layers)
         prims_by_part[pname] = prims
         for prim in prims:
             row = np.zeros(8)
@@ -206,6 +212,12 @@ def _walls(scene: Scene, mat_index: dict):
                 + (f" ({n} pieces)" if n > 1 else ""))
         told.append(f"{scene.label}: parts.{pname}: layer {lname} handle {handle} {what}; the copy is "
                     f"left out (a wall drawn twice would push seeds with twice its stiffness)")
+    for pname, lname, handle, entity, first, first_layer, pieces, metres in overlapping:
+        where = "" if first_layer == lname else f" on layer {first_layer}"
+        whom = "itself" if first == handle else f"handle {first}{where}"
+        told.append(f"{scene.label}: parts.{pname}: layer {lname} handle {handle} ({entity}) runs over "
+                    f"{whom} along {metres * 1e3:.4g} mm; that stretch is left out of it (two walls in "
+                    f"one place would push seeds with twice the stiffness)")
     out = (np.asarray(kinds, dtype=np.int64), np.asarray(params, dtype=np.float64).reshape(-1, 8),
            np.asarray(part, dtype=np.int64), np.asarray(mat, dtype=np.int64), prims_by_part, told)
     _check_joints(scene, out[0], out[1], out[2], layer)

@@ -351,7 +351,7 @@ def test_layers_of_one_part_that_nearly_meet_are_a_warning(tmp_path):
 def test_a_wall_drawn_twice_is_one_wall(tmp_path):
     """A line copied in place (or the symmetry-axis piece of a mirrored half, drawn by both halves)
     would push a seed with twice the stiffness: the copy is left out and named. A segment drawn the
-    other way round is the same wall; one merely overlapping is not touched."""
+    other way round is the same wall (one drawn over part of another: the next test)."""
     path = make_scene(tmp_path)
     doc = ezdxf.readfile(tmp_path / "meter.dxf")
     msp = doc.modelspace()
@@ -373,6 +373,76 @@ def test_a_wall_drawn_twice_is_one_wall(tmp_path):
         f"handle {first.dxf.handle} on layer HOPPER; the copy is left out (a wall drawn twice would "
         f"push seeds with twice its stiffness)"]
     assert not [w for w in base.warnings if "draws the same" in w]
+
+
+def _walls_on(model, part):
+    p = model.part_names.index(part)
+    return model.wall_kind[model.wall_part == p], model.wall_params[model.wall_part == p]
+
+
+def test_a_wall_drawn_over_part_of_another_keeps_one_wall_there(tmp_path):
+    """A line drawn over part of a collinear line, a short line lying on a long one, an arc over
+    part of an arc of the same circle and an elliptic arc over part of the same ellipse (its major
+    axis given the other way round) pushed seeds with twice the stiffness along the shared stretch.
+    The later one now keeps only what the earlier one leaves uncovered; hand-worked lengths."""
+    path = make_scene(tmp_path)
+    doc = ezdxf.readfile(tmp_path / "meter.dxf")
+    msp = doc.modelspace()
+    hop = next(e for e in msp.query("LINE") if e.dxf.layer == "HOPPER")
+    p0, p1 = np.array(hop.dxf.start)[:2], np.array(hop.dxf.end)[:2]
+    u = (p1 - p0) / np.linalg.norm(p1 - p0)
+    length = float(np.linalg.norm(p1 - p0))  # mm
+    off = 4e-5 * np.array([-u[1], u[0]])  # mm: 40 nm off the line, as a CAD round-off leaves it
+    over = msp.add_line(p0 + 0.5 * length * u + off, p1 + 10.0 * u + off, dxfattribs={"layer": "BAFFLE"})
+    msp.add_line(p0 + 0.1 * length * u, p0 + 0.3 * length * u, dxfattribs={"layer": "HOPPER"})
+    cx, cy = CENTER
+    r = R_RIM + 20.0  # a circle of its own, clear of the meter's arcs
+    first = msp.add_arc((cx, cy), r, 10.0, 100.0, dxfattribs={"layer": "HOPPER"})
+    second = msp.add_arc((cx, cy), r, 60.0, 30.0, dxfattribs={"layer": "HOPPER"})  # wraps through 0
+    ell = msp.add_ellipse((cx, cy), major_axis=(R_RIM + 30.0, 0.0), ratio=0.5, start_param=0.0,
+                          end_param=1.0, dxfattribs={"layer": "HOPPER"})
+    flip = msp.add_ellipse((cx, cy), major_axis=(-(R_RIM + 30.0), 0.0), ratio=0.5,
+                           start_param=math.pi + 0.5, end_param=math.pi + 2.0, dxfattribs={"layer": "HOPPER"})
+    doc.saveas(tmp_path / "meter.dxf")
+    scene = load_scene(path)
+    model, info = compile_scene(scene)
+    (tmp_path / "base").mkdir()
+    base_model, base = compiled(tmp_path / "base")
+    kind, par = _walls_on(model, "housing")
+    bkind, bpar = _walls_on(base_model, "housing")
+    # the line: the later one keeps 10 mm past the end; the short one nothing
+    seg = par[kind == WALL_SEGMENT]
+    new = [s for s in seg.tolist() if not any(np.allclose(s, b) for b in bpar[bkind == WALL_SEGMENT].tolist())]
+    assert len(new) == 1
+    assert new[0][:2] == pytest.approx(p1 * 1e-3, abs=1e-12)  # snapped onto the first line's end
+    assert new[0][2:4] == pytest.approx((p1 + 10.0 * u + off) * 1e-3, abs=1e-12)
+    arcs = sorted(tuple(a) for a in par[kind == WALL_ARC, 2:5] if abs(a[0] - r * 1e-3) < 1e-9)
+    # the arcs: 10-100 deg kept; the second (60 deg -> 30 deg through 0) loses 60-100 and 10-30
+    assert arcs == [pytest.approx((r * 1e-3, math.radians(10.0), math.radians(100.0)), abs=1e-12),
+                    pytest.approx((r * 1e-3, math.radians(100.0), math.radians(370.0)), abs=1e-12)]
+    # the ellipse: [0, 1] kept; the flipped one covers [0.5, 2] in the first's parameter: [1, 2] left
+    ells = sorted(tuple(e) for e in par[kind == WALL_ELLIPSE_ARC] if abs(e[4] - 0.5) < 1e-12)
+    assert len(ells) == 2
+    spans = sorted(((e[5] - (math.pi if e[2] < 0 else 0.0)) % (2 * math.pi),
+                    (e[6] - (math.pi if e[2] < 0 else 0.0)) % (2 * math.pi)) for e in ells)
+    assert spans == [pytest.approx((0.0, 1.0), abs=1e-12), pytest.approx((1.0, 2.0), abs=1e-12)]
+    told = [w for w in info.warnings if "runs over" in w]
+    assert len(told) == 4, told
+    assert (f"{scene.label}: parts.housing: layer BAFFLE handle "
+            f"{over.dxf.handle} (LINE) runs over handle {hop.dxf.handle} on layer HOPPER along "
+            f"{0.5 * length:.4g} mm; that stretch is left out of it") in "\n".join(told)
+    assert any(f"handle {second.dxf.handle} (ARC) runs over handle {first.dxf.handle} along "
+               f"{r * math.radians(60.0):.4g} mm" in w for w in told), told
+    assert any(f"handle {flip.dxf.handle} (ELLIPSE) runs over handle {ell.dxf.handle}" in w for w in told)
+    assert not [w for w in base.warnings if "runs over" in w]
+    # every stretch once: the walls' total length is the union's, worked by hand
+    def total(k, pr):
+        segs = pr[k == WALL_SEGMENT]
+        arcs_ = pr[k == WALL_ARC]
+        return (np.hypot(segs[:, 2] - segs[:, 0], segs[:, 3] - segs[:, 1]).sum()
+                + (arcs_[:, 2] * (arcs_[:, 4] - arcs_[:, 3])).sum())
+    added = (10.0 + r * math.radians(360.0)) * 1e-3  # the line's 10 mm and the whole circle
+    assert total(kind, par) - total(bkind, bpar) == pytest.approx(added, rel=1e-12)
 
 
 def test_the_report_never_guesses_the_seed_wheel_or_hides_its_speed(tmp_path):
