@@ -665,6 +665,8 @@ def _conic_seed(A, B, n1, n2, cx, cy, k00, k01, k10, k11, rho, rbm, inside, psi0
         # particle is wholly inside the conic, apart, with no minimisation
         if f_raw_max < (1.0 - 1e-12) * (1.0 - 0.125 * step * step):
             return False, 0.0, 0.0
+    h_low = 1e300
+    psi_low = 0.0
     for j in range(2):
         if j == 0:
             cen = b1
@@ -674,19 +676,30 @@ def _conic_seed(A, B, n1, n2, cx, cy, k00, k01, k10, k11, rho, rbm, inside, psi0
             fc = b2f
         if fc >= 1e299:
             break
-        found, qx, qy = _brent_seed(A, B, n1, n2, cx, cy, k00, k01, k10, k11, inside, sgn,
-                                    cen - step, cen + step, cen, fc, max_iter)
+        found, qx, qy, psi_j, f_j = _brent_seed(A, B, n1, n2, cx, cy, k00, k01, k10, k11, inside, sgn,
+                                                cen - step, cen + step, cen, fc, max_iter)
         if found:
             return True, qx, qy
+        if f_j < h_low:
+            h_low = f_j
+            psi_low = psi_j
     if have_off:
         return True, off_x, off_y
+    if not inside and -1.0 < h_low < 0.0:
+        # outside, a flat side facing the conic: at the minimising direction the support line is
+        # at distance -h < 1 from the centre, but the support point can be anywhere along a side
+        # that is flat to rounding (n = 10 moves it by dpsi^(1/9)), so no |q| < 1 was seen. The
+        # line's foot -h d is then the particle's nearest point (to the Brent tolerance); the
+        # caller keeps it only if the conic point it leads to is inside the particle
+        return True, h_low * math.cos(psi_low), h_low * math.sin(psi_low)
     return False, 0.0, 0.0
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
 def _brent_seed(A, B, n1, n2, cx, cy, k00, k01, k10, k11, inside, sgn, a, b, x0, f0, max_iter):
     """Brent minimisation (golden section + parabolic steps) of sgn·h' on [a, b] from x0, stopping
-    at the first far-side support point. Returns ``(found, qx, qy)``."""
+    at the first far-side support point. Returns ``(found, qx, qy, psi, f)``: psi [rad] and
+    f = sgn·h'(psi) the least value found when no far-side point was."""
     cg = 0.5 * (3.0 - math.sqrt(5.0))
     x = w = v = x0
     fx = fw = fv = f0
@@ -721,7 +734,7 @@ def _brent_seed(A, B, n1, n2, cx, cy, k00, k01, k10, k11, inside, sgn, a, b, x0,
         u = x + d if abs(d) >= tol1 else x + (tol1 if d >= 0.0 else -tol1)
         fu_raw, qx, qy = _conic_f(u, A, B, n1, n2, cx, cy, k00, k01, k10, k11)
         if _wrong_side(qx, qy, inside):
-            return True, qx, qy
+            return True, qx, qy, u, sgn * fu_raw
         fu = sgn * fu_raw
         if fu <= fx:
             if u >= x:
@@ -741,7 +754,7 @@ def _brent_seed(A, B, n1, n2, cx, cy, k00, k01, k10, k11, inside, sgn, a, b, x0,
             elif fu <= fv or v == x or v == w:
                 v = u
                 fv = fu
-    return False, 0.0, 0.0
+    return False, 0.0, 0.0, x, fx
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)

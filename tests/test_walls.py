@@ -794,3 +794,92 @@ def test_apart_certificates_never_hide_a_contact():
             assert ov[0] > 0.0, (k, shape, R, inside, span)
             decided["contact"] += 1
     assert min(decided.values()) >= 60, decided
+
+
+def _ellipse_point(a, ratio, t):
+    """Points (K, 2) [m] and outward unit normals (K, 2) of the axis-aligned ellipse of semi-axes a,
+    ratio a about the origin, at parameters t (K,) [rad]."""
+    b = ratio * a
+    p = np.column_stack([a * np.cos(t), b * np.sin(t)])
+    n = np.column_stack([b * np.cos(t), a * np.sin(t)])
+    return p, n / np.linalg.norm(n, axis=1)[:, None]
+
+
+@pytest.mark.parametrize("kind", [WALL_ELLIPSE_ARC, WALL_ARC])
+def test_conic_apart_tests_never_hide_a_contact_off_the_centre_line(kind):
+    """An elliptic arc's apart tests share the circular arc's bounds (``_conic_seed``); none may call
+    a real contact apart. Seeded random seeds inside a drum, outside a cam and by a small fillet
+    (ellipses, or circles of the same major radius), on whole curves and short spans round the
+    seed, touching at a point of the curve off the seed's centre line (the seed moved along the
+    curve's normal there), shallow overlaps and near misses from 1e-5 to 0.1 of the size: the
+    kernel's contact / no contact against the dense seed polygon and a dense polyline of the curve
+    (apart decided where the polyline is clear by 1e-6 of the size plus its chords' sagitta,
+    contact where a point of the curve lies 1e-6 of the size inside the polygon). A blocky seed
+    (n = 10) with a flat side on a small fillet was reported apart at overlaps to 0.7 % of its size:
+    the support point of a flat side is anywhere along it, none inside the curve."""
+    rng = np.random.default_rng(12)
+    decided = {"apart": 0, "contact": 0}
+    shapes = SHAPES + [(4.0e-3, 1.0e-3, 25.0, 25.0)]  # and a near rectangle
+    for k in range(270):
+        shape = shapes[k % len(shapes)]
+        size = max(shape[:2])
+        a, ratio, inside = [(60e-3, 0.6, True), (40e-3, 0.5, False), (1.2e-3, 0.5, False)][(k // len(shapes)) % 3]
+        if kind == WALL_ARC:
+            ratio = 1.0
+        rot = rng.uniform(0, 2 * np.pi)
+        R = _rot(rot)
+        t0 = rng.uniform(0, 2 * np.pi)
+        (p,), (nrm,) = _ellipse_point(a, ratio, np.array([t0]))
+        side = -1.0 if inside else 1.0
+        th = rng.uniform(0, 2 * np.pi)
+        near = np.linspace(t0 - 0.4, t0 + 0.4, 4001) if a > 2e-3 else np.linspace(0, 2 * np.pi, 4001)
+        ring = LineString((R @ _ellipse_point(a, ratio, near)[0].T).T)  # where the seed touches
+
+        def pose_at(s):
+            c = R @ (p + side * s * nrm)
+            return np.array([c[0], c[1], th])
+
+        lo, hi = 0.0, 2.0 * size  # touching distance along the normal: bisection on crossing the ring
+        for _ in range(30):
+            mid = 0.5 * (lo + hi)
+            if polygon(shape, pose_at(mid), 1024).intersects(ring):
+                lo = mid
+            else:
+                hi = mid
+        delta = 10 ** rng.uniform(-5, -1) * size * (1 if rng.random() < 0.5 else -1)
+        pose = pose_at(hi + delta)
+        span = [2 * math.pi, 0.3, 0.05][k % 3] if a > 2e-3 else [2 * math.pi, 1.5, 0.5][k % 3]
+        s0 = t0 + rng.uniform(-1.5, 0.5) * min(span, 0.6)
+        major = R @ np.array([a, 0.0])
+        if kind == WALL_ARC:
+            params = np.array([0.0, 0.0, a, s0 + rot, s0 + rot + span, 0.0, 0.0, 0.0])
+        else:
+            params = np.array([0.0, 0.0, major[0], major[1], ratio, s0, s0 + span, 0.0])
+        ov, _, _, ok = wall_contact_batch(pose, np.asarray(shape, float), kind, params)
+        assert ok.all()
+        u = np.linspace(s0, s0 + span, 4001 if span < 1 or a < 2e-3 else 20001)
+        pts = (R @ _ellipse_point(a, ratio, u)[0].T).T
+        poly = _polygon(shape, pose)
+        chord = np.max(np.linalg.norm(np.diff(pts, axis=0), axis=1))
+        sagitta = (a / (ratio * a) ** 2) * chord * chord / 8.0  # largest curvature a / b²
+        deep = shapely.contains_xy(poly.buffer(-1e-6 * size), pts[:, 0], pts[:, 1]).any()
+        # the gap from the polyline's vertices within pad of the seed's box (and their neighbours);
+        # with none there, every chord is farther than pad - chord
+        pad = 0.02 * size
+        x0, y0, x1, y1 = poly.bounds
+        close = np.nonzero((pts[:, 0] > x0 - pad) & (pts[:, 0] < x1 + pad) & (pts[:, 1] > y0 - pad)
+                           & (pts[:, 1] < y1 + pad))[0]
+        if close.size and poly.intersects(LineString(pts)):
+            gap = 0.0
+        elif close.size:
+            near_pts = pts[max(close[0] - 1, 0):close[-1] + 2]
+            gap = poly.distance(LineString(near_pts) if len(near_pts) > 1 else Point(near_pts[0]))
+        else:
+            gap = pad - chord
+        if gap > 1e-6 * size + sagitta:
+            assert ov[0] == 0.0, (k, shape, a, inside, span, gap)
+            decided["apart"] += 1
+        elif deep:
+            assert ov[0] > 0.0, (k, shape, a, inside, span)
+            decided["contact"] += 1
+    assert min(decided.values()) >= 40, decided
