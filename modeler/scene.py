@@ -516,6 +516,15 @@ class ReportSpec(Spec):
         raise PydanticCustomError("cells", 'expected "auto" or an integer >= 1, got {got}',
                                   {"got": show(value)})
 
+    @field_validator("direction", mode="before")
+    @classmethod
+    def _direction(cls, value):
+        if (value in ("down", "majority", "both") and isinstance(value, str)) or (
+                value in (1, -1) and isinstance(value, int) and not isinstance(value, bool)):
+            return value
+        raise PydanticCustomError("direction", 'expected "down", "majority", "both", 1 or -1, got {got}',
+                                  {"got": show(value)})
+
 
 class SceneSpec(Spec):
     """The whole scene file, validated (no drawing loaded, no presets resolved)."""

@@ -244,6 +244,13 @@ def test_format_not_known(tmp_path):
     assert msg.endswith('report.formats[0]: expected "mp4" or "gif", got "avi"')
 
 
+@pytest.mark.parametrize("value, shown", [('"up"', '"up"'), ("2", "2"), ("true", "true")])
+def test_report_direction_not_known(tmp_path, value, shown):
+    """Was a pydantic union path: report.direction."literal['down','majority','both']": ..."""
+    msg = error_of(tmp_path, edit(BASE, 'formats = ["mp4"]', f'formats = ["mp4"]\ndirection = {value}'))
+    assert msg.endswith(f'report.direction: expected "down", "majority", "both", 1 or -1, got {shown}')
+
+
 def test_region_layer_without_loop(tmp_path):
     msg = error_of(tmp_path, edit(BASE, 'region = "FILL"', 'region = "SENSOR"'))
     assert msg.endswith('feeds[0].region: layer "SENSOR" has 0 closed loops, expected exactly one '
