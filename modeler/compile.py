@@ -131,6 +131,34 @@ def _part_gap_warnings(scene: Scene, label: str) -> list:
     return out
 
 
+#: Walls spanning more than this [m] are named: a seed meter is well under 1 m across, and a
+#: drawing in millimetres read as inches (25.4x) or metres (1000x) lands above it.
+SCALE_MAX = 2.0
+#: Walls spanning fewer than this many of the largest seed's widths are named (a drawing read in
+#: too small a unit).
+SCALE_MIN_SEEDS = 4.0
+
+
+def _scale_warnings(scene: Scene, prims) -> list:
+    """A drawing read in the wrong unit runs without complaint: seeds fall metres inside a 150 m
+    wheel. Name a wall extent far from a seed meter's, with the unit it was read in (messages
+    without the scene's label)."""
+    if not prims:
+        return []
+    x0, y0, x1, y1 = _bbox(prims)
+    span = max(x1 - x0, y1 - y0)
+    widest = max(2.0 * max(s.shape[0], s.shape[1]) for s in scene.seeds.values())
+    unit = scene.drawing.source_units
+    check = (f"check the drawing's unit (read as {unit}: $INSUNITS, or [drawing] units for a "
+             f"drawing without it)")
+    if span > SCALE_MAX:
+        return [f"the walls span {span:.4g} m across; a seed meter is well under 1 m: {check}"]
+    if span < SCALE_MIN_SEEDS * widest:
+        return [f"the walls span {span * 1e3:.4g} mm across, less than {SCALE_MIN_SEEDS:g} seeds of "
+                f"{widest * 1e3:.4g} mm: {check}"]
+    return []
+
+
 def _feed_across_loop_warnings(scene: Scene, label: str, pos, feed_of=None) -> list:
     """A feed region that crosses a closed wall loop of a part (a fill box drawn over the wheel):
     seeds are placed on both sides of that wall, some inside the part's solid outline. A region
@@ -461,8 +489,15 @@ def compile_scene(scene: Scene):
                              f"{ry1:.4g}] m lies outside the domain box "
                              f"{[round(float(v), 6) for v in domain]} (lengths are in metres)")
     all_prims = [p for prims in prims_by_part.values() for p in prims]
-    placed = place_feeds(spec.feeds, scene.seeds, kind_index, scene.drawing,
-                         wall_lines(all_prims), run.seed, label, area, bounding_radius)
+    scale = _scale_warnings(scene, all_prims)
+    warnings += [f"{label}: {w}" for w in scale]
+    try:
+        placed = place_feeds(spec.feeds, scene.seeds, kind_index, scene.drawing,
+                             wall_lines(all_prims), run.seed, label, area, bounding_radius)
+    except SceneError as exc:
+        if scale and "check the drawing's unit" not in str(exc):  # a region too small: say why
+            raise SceneError(f"{exc}; {scale[0]}") from None
+        raise
     warnings += _feed_across_loop_warnings(scene, label, placed.pos, getattr(placed, "feed", None))
     n = len(placed.kind)
     density = np.array([scene.materials[scene.seeds[kind_names[k]].material].density

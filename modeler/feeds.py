@@ -42,13 +42,15 @@ from shapely.geometry import LineString, Polygon, box as shapely_box
 from modeler.errors import SceneError
 from modeler.seeds import sample_seeds
 
-__all__ = ["GAP", "CHORD_TOL", "PlacedSeeds", "place_feeds", "wall_lines", "region_polygon",
+__all__ = ["GAP", "CHORD_TOL", "MAX_SITES", "PlacedSeeds", "place_feeds", "wall_lines", "region_polygon",
            "hex_sites"]
 
 #: Clearance between bounding circles, as a fraction of the largest bounding radius.
 GAP = 0.02
 #: Chord tolerance [m] used to turn wall curves into polylines for the clearance test.
 CHORD_TOL = 1e-6
+#: Most lattice sites a region may have (a 1 m x 1 m hopper of 2 mm rapeseed has about 2e5).
+MAX_SITES = 2_000_000
 
 
 @dataclass(frozen=True)
@@ -107,6 +109,24 @@ def hex_sites(poly: Polygon, pitch: float, rng: np.random.Generator) -> np.ndarr
     return np.concatenate(pts) if pts else np.zeros((0, 2))
 
 
+def _check_site_count(poly, feed, kinds, radius_fn, drawing, label, where, rname):
+    """Refuse a region whose lattice would have more than ``MAX_SITES`` sites before building it: a
+    drawing read in too large a unit (mm as metres) made a 100 m hopper, and the lattice of it
+    took minutes and gigabytes before any message."""
+    r_max = max(float(radius_fn(kinds[name].shape[None, :])[0]) * kinds[name].size_range[1]
+                for name in feed.seeds)
+    pitch = 2.0 * r_max * (1.0 + 2.0 * GAP)
+    xmin, ymin, xmax, ymax = poly.bounds
+    n = ((xmax - xmin) / pitch + 3.0) * ((ymax - ymin) / (pitch * math.sqrt(3.0) / 2.0) + 3.0)
+    if n > MAX_SITES:
+        hint = ("check the drawing's unit (read as "
+                f"{drawing.source_units}: $INSUNITS, or [drawing] units)" if isinstance(feed.region, str)
+                else "the box is in metres")
+        raise SceneError(f"{label}: {where}: {rname} spans {xmax - xmin:.4g} m x {ymax - ymin:.4g} m, "
+                         f"{n:.3g} places for seeds {2e3 * r_max:.3g} mm across (at most "
+                         f"{MAX_SITES:.0e}); a seed meter's hopper is far smaller: {hint}")
+
+
 def _usable(sites, poly, obstacles, clearance_r):
     """Mask of sites inside `poly` whose circle of radius clearance_r touches no obstacle."""
     if sites.size == 0:
@@ -163,6 +183,7 @@ def place_feeds(feeds, kinds: dict, kind_index: dict, drawing, walls: list, seed
         poly = region_polygon(feed.region, drawing)
         rname = f'region "{feed.region}"' if isinstance(feed.region, str) else "region box"
         fr = feed.fractions if feed.fractions is not None else [1.0] * len(feed.seeds)
+        _check_site_count(poly, feed, kinds, radius_fn, drawing, label, where, rname)
         if feed.rate is not None:
             if feed.count is not None:
                 total = feed.count

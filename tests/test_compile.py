@@ -445,6 +445,34 @@ def test_a_wall_drawn_over_part_of_another_keeps_one_wall_there(tmp_path):
     assert total(kind, par) - total(bkind, bpar) == pytest.approx(added, rel=1e-12)
 
 
+def test_a_drawing_read_in_the_wrong_unit_is_named(tmp_path):
+    """The test meter is drawn in mm (about 0.2 m across). Marked as inches it is 25.4 times too big,
+    a 5 m meter, and ran without a word; marked as metres its 100 m fill region took minutes and
+    gigabytes building a lattice of 7e7 sites before any message. In millimetres nothing is said."""
+    _, mm = compiled(tmp_path)
+    assert not [w for w in mm.warnings if "the walls span" in w]
+    doc = ezdxf.readfile(tmp_path / "meter.dxf")
+    walls = ("WHEEL", "HOUSING", "HOPPER", "BAFFLE")
+    box = ezdxf.bbox.extents(e for e in doc.modelspace() if e.dxf.layer in walls)
+    span_mm = max(box.size.x, box.size.y)
+    (tmp_path / "in").mkdir()
+    _, info = compiled(tmp_path / "in", units=1)  # the fill region scales with the walls: seeds fit
+    label = tmp_path / "in" / "scene.toml"
+    assert [w for w in info.warnings if "the walls span" in w] == [
+        f"{label}: the walls span {span_mm * 25.4e-3:.4g} m across; a seed meter is well under 1 m: "
+        f"check the drawing's unit (read as in: $INSUNITS, or [drawing] units for a drawing without it)"]
+    (tmp_path / "m").mkdir()
+    with pytest.raises(SceneError, match=r'feeds\[0\]: region "FILL" spans 100 m x 50 m, 6\.9\de\+07 places '
+                                         r"for seeds .* mm across \(at most 2e\+06\); a seed meter's hopper "
+                                         r"is far smaller: check the drawing's unit \(read as m: "):
+        compiled(tmp_path / "m", units=6)
+    (tmp_path / "um").mkdir()  # micrometres: the region holds no seed, and the error says why
+    with pytest.raises(SceneError, match=r"holds only 0 seeds .* lower the count; the walls span "
+                                         rf"{span_mm * 1e-3:.4g} mm across, less than 4 seeds of 7\.6 mm: "
+                                         r"check the drawing's unit \(read as um: "):
+        compiled(tmp_path / "um", units=13)
+
+
 def test_the_report_never_guesses_the_seed_wheel_or_hides_its_speed(tmp_path):
     """Two rotating parts: the first listed used to set the report's rpm (cells given) with no
     word; a speed table: the report's Xr uses the speed after the last knot, which is said."""
