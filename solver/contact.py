@@ -543,6 +543,20 @@ def _ray_root(mx, my, ux, uy, xc, yc, c, s, A, B, n1, n2, s0, tol, max_iter):
     luy = -s * ux + c * uy
     iA = 1.0 / A
     iB = 1.0 / B
+    if n1 == 2.0 and n2 == 2.0:
+        # an ellipse or disc: F(m + s u) = a s² + 2 b s + k is quadratic, its root in closed form
+        # (the cancellation-free one of the two forms; m inside gives k < 0, one positive root)
+        pu = lmx * iA
+        pv = lmy * iB
+        du = lux * iA
+        dv = luy * iB
+        k = pu * pu + pv * pv - 1.0
+        if k >= 0.0:
+            return 0.0, True
+        qa = du * du + dv * dv
+        qb = pu * du + pv * dv
+        root = math.sqrt(qb * qb - qa * k)
+        return (-k / (qb + root) if qb > 0.0 else (root - qb) / qa), True
     small_n, small_h = _ray_small(tol, A + B)
     lo = 0.0
     hi = 2.0 * (A + B)

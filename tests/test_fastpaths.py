@@ -227,3 +227,36 @@ def test_bench_pairs_need_no_fallback_cold_and_apart():
                                n1j, n2j)
         status.append(r[4])
     assert set(status) == {0}
+
+
+def test_ray_root_of_an_ellipse_is_the_closed_form_root():
+    """The bisector rays (C and D) on a disc or ellipse solve the quadratic F(m + s u) = 0 in closed
+    form instead of iterating: the boundary point found satisfies F = 0 to rounding (checked in long
+    double), on the far side of m along u; from a point outside, 0. The same rays on n = 2 + 1e-9
+    (the iterated path) agree to its tolerance."""
+    from solver.contact import _ray_root
+
+    rng = np.random.default_rng(3)
+    for _ in range(2000):
+        A = rng.uniform(1e-3, 4e-3)
+        B = A if rng.random() < 0.3 else A / rng.uniform(1.0, 5.0)
+        xc, yc, th = rng.uniform(-5e-3, 5e-3), rng.uniform(-5e-3, 5e-3), rng.uniform(-np.pi, np.pi)
+        c, s = math.cos(th), math.sin(th)
+        r = math.sqrt(rng.uniform(0.0, 0.999))  # m inside: a point of the scaled ellipse
+        phi = rng.uniform(0, 2 * np.pi)
+        lx, ly = r * A * math.cos(phi), r * B * math.sin(phi)
+        mx, my = xc + c * lx - s * ly, yc + s * lx + c * ly
+        ang = rng.uniform(0, 2 * np.pi)
+        ux, uy = math.cos(ang), math.sin(ang)
+        dist, ok = _ray_root(mx, my, ux, uy, xc, yc, c, s, A, B, 2.0, 2.0, 0.0, 1e-10, 50)
+        assert ok and dist > 0.0
+        px, py = np.longdouble(mx) + np.longdouble(dist) * ux, np.longdouble(my) + np.longdouble(dist) * uy
+        qx = (np.longdouble(c) * (px - xc) + np.longdouble(s) * (py - yc)) / A
+        qy = (-np.longdouble(s) * (px - xc) + np.longdouble(c) * (py - yc)) / B
+        assert abs(float(qx * qx + qy * qy - 1)) < 1e-14
+        near, ok2 = _ray_root(mx, my, ux, uy, xc, yc, c, s, A, B, 2.0 + 1e-9, 2.0 + 1e-9, 0.0, 1e-14, 50)
+        assert ok2 and near == pytest.approx(dist, rel=1e-7, abs=1e-12)
+        # from outside (the boundary point pushed out along u): no distance
+        out, ok3 = _ray_root(mx + 1.01 * dist * ux, my + 1.01 * dist * uy, ux, uy, xc, yc, c, s, A, B, 2.0, 2.0,
+                             0.0, 1e-10, 50)
+        assert ok3 and out == 0.0
