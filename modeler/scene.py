@@ -292,10 +292,12 @@ SEED_SEMI_AXIS_MAX = 0.1
 
 
 class ShapeSpec(Spec):
-    """Superellipse ``|x/a|^n1 + |y/b|^n2 = 1``: semi-axes a, b [m], exponent n or n1, n2 (> 1)."""
+    """Superellipse ``|x/a|^n1 + |y/b|^n2 = 1``: semi-axes a, b [m], exponent n or n1, n2 (> 1).
+    Complete without a preset; beside a seed preset any key left out is the preset's (a sweep
+    varies ``seeds.X.shape.a`` alone)."""
 
-    a: Positive
-    b: Positive
+    a: Optional[Positive] = None
+    b: Optional[Positive] = None
     n: Optional[ranged(1, lo_open=True)] = None
     n1: Optional[ranged(1, lo_open=True)] = None
     n2: Optional[ranged(1, lo_open=True)] = None
@@ -304,22 +306,28 @@ class ShapeSpec(Spec):
     def _exponents(self):
         for key in ("a", "b"):  # a length typed in millimetres is a thousand times too large
             v = getattr(self, key)
-            if v > SEED_SEMI_AXIS_MAX:
+            if v is not None and v > SEED_SEMI_AXIS_MAX:
                 raise PydanticCustomError(
                     "keyed", "{got} m is larger than any seed (scene lengths are in metres: "
                     "{mm} mm is {si})", {"key": key, "got": show(v), "mm": f"{v:g}",
                                          "si": f"{v * 1e-3:g}"})
         if self.n is not None and (self.n1 is not None or self.n2 is not None):
             raise PydanticCustomError("keyed", "give n, or n1 and n2, not both", {"key": "n"})
-        if self.n is None and (self.n1 is None or self.n2 is None):
-            raise PydanticCustomError("keyed", "missing required key (n, or both n1 and n2)",
-                                      {"key": "n" if self.n1 is None and self.n2 is None
-                                       else ("n1" if self.n1 is None else "n2")})
         return self
 
+    def missing(self) -> Optional[tuple[str, str]]:
+        """The first key a shape without a preset lacks and what to say, or None."""
+        for key in ("a", "b"):
+            if getattr(self, key) is None:
+                return key, "missing required key"
+        if self.n is None and (self.n1 is None or self.n2 is None):
+            return ("n" if self.n1 is None and self.n2 is None else ("n1" if self.n1 is None else "n2"),
+                    "missing required key (n, or both n1 and n2)")
+        return None
+
     @property
-    def exponents(self) -> tuple[float, float]:
-        """(n1, n2)."""
+    def exponents(self) -> tuple[Optional[float], Optional[float]]:
+        """(n1, n2), None where not given."""
         return (self.n, self.n) if self.n is not None else (self.n1, self.n2)
 
 
@@ -350,6 +358,13 @@ class SeedSpec(Spec):
             raise PydanticCustomError("size_range", "expected [lo, hi] with 0 < lo <= 1 <= hi, "
                                       "got {got}", {"got": show(list(value))})
         return value
+
+    @model_validator(mode="after")
+    def _whole_shape(self):
+        gap = self.shape.missing() if self.shape is not None and self.preset is None else None
+        if gap is not None:
+            raise PydanticCustomError("keyed", gap[1], {"key": ("shape", gap[0])})
+        return self
 
 
 #: most seeds one feed places (a hopper of a seed meter holds thousands; the engine's arrays for

@@ -96,10 +96,19 @@ def resolve_seeds(spec, materials: dict, label: str) -> dict[str, SeedKind]:
         if material is None:
             raise SceneError(f"{label}: {where}.material: missing required key (or set preset = "
                              "a seed preset)")
-        if s.shape is not None:
+        if s.shape is not None and s.shape.missing() is None:
             a, b = s.shape.a, s.shape.b
             n1, n2 = s.shape.exponents
             sources["shape"] = "scene"
+        elif s.shape is not None:  # the keys given, the rest the preset's (SeedSpec checks it has one)
+            v = preset.values
+            given = s.shape.exponents
+            a = s.shape.a if s.shape.a is not None else v["seed.a"]
+            b = s.shape.b if s.shape.b is not None else v["seed.b"]
+            n1 = given[0] if given[0] is not None else v.get("seed.n1", v.get("seed.n"))
+            n2 = given[1] if given[1] is not None else v.get("seed.n2", v.get("seed.n"))
+            keys = [k for k in ("a", "b", "n", "n1", "n2") if getattr(s.shape, k) is not None]
+            sources["shape"] = f"scene ({', '.join(keys)}), the rest preset {preset.name}"
         elif preset is not None:
             v = preset.values
             a, b = v["seed.a"], v["seed.b"]

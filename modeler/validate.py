@@ -215,8 +215,9 @@ def _one(err: dict) -> tuple[str, str]:
     loc = list(err.get("loc", ()))
     ctx = dict(err.get("ctx") or {})
     kind = err.get("type", "")
-    if "key" in ctx and kind in ("unknown_key", "keyed"):
-        loc.append(ctx["key"])
+    if "key" in ctx and kind in ("unknown_key", "keyed"):  # a key, or a (key, subkey, ...) path
+        key = ctx["key"]
+        loc.extend(key if isinstance(key, (list, tuple)) else [key])
     if kind == "list_type" and isinstance(err.get("input"), dict) and loc:
         return format_path(loc), (f"expected a list of tables (write [[{loc[-1]}]]), got a table"
                                   if isinstance(loc[-1], str) else "expected a list, got a table")

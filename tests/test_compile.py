@@ -271,6 +271,22 @@ def test_presets_by_name(tmp_path):
     pair = scene2.pairs[("soybean", "steel")]
     assert (pair.restitution, pair.friction, pair.rolling_friction) == (0.6, 0.30, 0.05)
     assert "Boac" in pair.sources["friction"]
+    # a sweep varies one key of a preset's shape: the rest stays the preset's
+    scene3 = load_scene(make_scene(tmp_path, text, name="scene3.toml"), {"seeds.soy.shape.a": 4.2e-3})
+    kind = scene3.seeds["soy"]
+    assert (kind.a, kind.b, kind.n1, kind.n2) == (4.2e-3, 3.48e-3, 2.0, 2.0)
+    assert kind.sources["shape"] == "scene (a), the rest preset soybean"
+    scene4 = load_scene(make_scene(tmp_path, text, name="scene4.toml"), {"seeds.soy.shape.n1": 3.0})
+    assert (scene4.seeds["soy"].a, scene4.seeds["soy"].n1, scene4.seeds["soy"].n2) == (3.86e-3, 3.0, 2.0)
+    # without a preset the shape is whole
+    for shape, key, what in [("{ a = 3.8e-3, n = 2.2 }", "b", "missing required key"),
+                             ("{ a = 3.8e-3, b = 3.4e-3 }", "n", "missing required key (n, or both n1 and n2)"),
+                             ("{ a = 3.8e-3, b = 3.4e-3, n1 = 3.0 }", "n2",
+                              "missing required key (n, or both n1 and n2)")]:
+        bad = edit(BASE, "shape = { a = 3.8e-3, b = 3.4e-3, n = 2.2 }", f"shape = {shape}")
+        with pytest.raises(SceneError) as exc:
+            load_scene(make_scene(tmp_path, bad, name="bad.toml"))
+        assert str(exc.value) == f"{tmp_path / 'bad.toml'}: seeds.soy.shape.{key}: {what}"
 
 
 def test_compile_info_is_json(tmp_path):
