@@ -212,10 +212,11 @@ def _curve_g(mode, t, g0, g1, g2, g3, g4, g5, A, B, n1, n2):
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
-def _root(mode, g0, g1, g2, g3, g4, g5, A, B, n1, n2, t_in, t_out, x0, xtol, max_iter):
+def _root(mode, g0, g1, g2, g3, g4, g5, A, B, n1, n2, t_in, t_out, x0, xtol, max_iter, f0=math.nan, df0=0.0):
     """Safeguarded Newton (Newton inside the bracket, else bisection) for g(t) = 0.
 
-    ``g(t_in) < 0 <= g(t_out)`` (either order); ``x0`` the first iterate (clipped into the bracket).
+    ``g(t_in) < 0 <= g(t_out)`` (either order); ``x0`` the first iterate (clipped into the bracket),
+    ``f0, df0`` g and g' there if the caller has them (NaN: evaluated here).
     Returns ``(t, ok)``; ``ok`` False if ``max_iter`` steps did not shrink the step below ``xtol``.
     """
     lo = t_in
@@ -223,7 +224,10 @@ def _root(mode, g0, g1, g2, g3, g4, g5, A, B, n1, n2, t_in, t_out, x0, xtol, max
     a = min(lo, hi)
     b = max(lo, hi)
     x = min(max(x0, a), b)
-    f, df = _curve_g(mode, x, g0, g1, g2, g3, g4, g5, A, B, n1, n2)
+    if f0 == f0 and x == x0:
+        f, df = f0, df0
+    else:
+        f, df = _curve_g(mode, x, g0, g1, g2, g3, g4, g5, A, B, n1, n2)
     dxold = abs(hi - lo)
     dx = dxold
     for _ in range(max_iter):
@@ -765,20 +769,41 @@ def _march(cx, cy, Mx, My, mx, my, A, B, n1, n2, u_in, sgn, lim, h0, u_first, xt
     ``u_first`` (NaN for none) is a first trial (the warm-start crossing). Returns ``(u, status)``:
     status 1 found, 0 no exit before ``lim`` (the curve stays inside), -1 root not converged.
     """
+    h = h0
     if u_first == u_first and sgn * (u_first - u_in) > 0.0 and sgn * (lim - u_first) > 0.0:
-        f, _ = _curve_g(_MODE_CONIC, u_first, cx, cy, Mx, My, mx, my, A, B, n1, n2)
+        f, df = _curve_g(_MODE_CONIC, u_first, cx, cy, Mx, My, mx, my, A, B, n1, n2)
         if f >= 0.0:
-            r, ok = _root(_MODE_CONIC, cx, cy, Mx, My, mx, my, A, B, n1, n2, u_in, u_first, u_first, xtol, max_iter)
+            r, ok = _root(_MODE_CONIC, cx, cy, Mx, My, mx, my, A, B, n1, n2, u_in, u_first, u_first, xtol, max_iter,
+                          f, df)
             return r, 1 if ok else -1
         u_in = u_first
-    h = h0
+        # the crossing moved outward since the last step: bracket it by Newton's steps from the warm
+        # point, each doubled (a step's motion is tiny), instead of marching out from it by h0 (a
+        # part of the seed's size) and polishing back from there
+        for _ in range(3):
+            if not (sgn * df > 0.0):
+                break
+            hn = -f / (sgn * df)
+            if not (hn < 0.5 * h0):
+                break
+            u = u_in + sgn * 2.0 * hn
+            if sgn * (lim - u) <= 0.0:
+                break
+            f2, df2 = _curve_g(_MODE_CONIC, u, cx, cy, Mx, My, mx, my, A, B, n1, n2)
+            if f2 >= 0.0:
+                r, ok = _root(_MODE_CONIC, cx, cy, Mx, My, mx, my, A, B, n1, n2, u_in, u, u_in + sgn * hn,
+                              xtol, max_iter)
+                return r, 1 if ok else -1
+            u_in = u
+            f = f2
+            df = df2
     for _ in range(WALL_MARCH_MAX):
         u = u_in + sgn * h
         if sgn * (u - lim) >= 0.0:
             u = lim
-        f, _ = _curve_g(_MODE_CONIC, u, cx, cy, Mx, My, mx, my, A, B, n1, n2)
+        f, df = _curve_g(_MODE_CONIC, u, cx, cy, Mx, My, mx, my, A, B, n1, n2)
         if f >= 0.0:
-            r, ok = _root(_MODE_CONIC, cx, cy, Mx, My, mx, my, A, B, n1, n2, u_in, u, u, xtol, max_iter)
+            r, ok = _root(_MODE_CONIC, cx, cy, Mx, My, mx, my, A, B, n1, n2, u_in, u, u, xtol, max_iter, f, df)
             return r, 1 if ok else -1
         if u == lim:
             return u, 0
