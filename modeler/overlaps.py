@@ -4,8 +4,9 @@ Two walls in one place push a seed with twice the stiffness (and twice the frict
 in the drawing. `modeler.compile` drops exact copies first (same ends, same arc); this module takes
 the rest: a line drawn over part of another collinear line, a short line lying on a long one, an
 arc over part of another arc of the same circle (or an elliptic arc of the same ellipse). The first
-primitive drawn keeps the stretch; a later one keeps only what no earlier one covers, as 0, 1 or 2
-pieces with the later primitive's own source.
+primitive in the part's order (its layers as the scene lists them; within a layer, segments, then
+arcs, then elliptic arcs, each in drawing order) keeps the stretch; a later one keeps only what no
+earlier one covers, as 0, 1 or 2 pieces with the later primitive's own source.
 
 Tolerances [m]: ``LINE_TOL`` = 1e-7 (a segment's ends within this of another's line are on it;
 the cut ends are snapped to the earlier segment's ends, so the joints are exact), ``CURVE_TOL`` =
@@ -119,6 +120,15 @@ def _pieces(prim, intervals):
     return out
 
 
+def _metres(prim, intervals) -> float:
+    """Length [m] of ``prim`` over its parameter intervals (``_subtract``'s)."""
+    if isinstance(prim, Segment):
+        return sum(b - a for a, b, _, _ in intervals)
+    if type(prim).__name__ == "Arc":
+        return prim.radius * sum(b - a for a, b, _, _ in intervals)
+    return sum(prim.length_between(prim.start + a, prim.start + b) for a, b, _, _ in intervals)
+
+
 def trim_overlaps(prims, layers):
     """Cut out of each primitive what earlier primitives of the same part already cover.
 
@@ -128,7 +138,7 @@ def trim_overlaps(prims, layers):
 
     Returns:
         (kept primitives, their layers, overlaps): ``overlaps`` maps (layer, handle, entity, earlier
-        handle, earlier layer) to [pieces, metres cut out] (arc stretches in metres of arc length).
+        handle, earlier layer) to [pieces, metres of wall cut out].
         A primitive untouched is returned as the same object.
     """
     import shapely
@@ -154,13 +164,14 @@ def trim_overlaps(prims, layers):
         if is_seg:
             full = prim.length
             scale = 1.0
-        else:
+        else:  # the parameter tolerance from the larger radius (the least length per radian)
             full = prim.end - prim.start
-            scale = prim.radius if type(prim).__name__ == "Arc" else 0.5 * (prim.a + prim.b)
+            scale = prim.radius if type(prim).__name__ == "Arc" else prim.a
         intervals = [(0.0, full, None, None)]
         min_len = LINE_TOL / scale
         for i in sorted(earlier[j]):
             removed = 0.0
+            before = intervals
             for piece in kept[i]:
                 if is_seg != isinstance(piece, Segment):
                     continue
@@ -178,7 +189,7 @@ def trim_overlaps(prims, layers):
                 key = (layers[j], src.handle, src.entity, other.handle, layers[i])
                 entry = overlaps.setdefault(key, [0, 0.0])
                 entry[0] += 1
-                entry[1] += removed * scale
+                entry[1] += _metres(prim, before) - _metres(prim, intervals)
         if len(intervals) == 1 and intervals[0][:2] == (0.0, full):
             continue
         kept[j] = _pieces(prim, intervals)

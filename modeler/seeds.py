@@ -108,7 +108,8 @@ def resolve_seeds(spec, materials: dict, label: str) -> dict[str, SeedKind]:
             n1 = given[0] if given[0] is not None else v.get("seed.n1", v.get("seed.n"))
             n2 = given[1] if given[1] is not None else v.get("seed.n2", v.get("seed.n"))
             keys = [k for k in ("a", "b", "n", "n1", "n2") if getattr(s.shape, k) is not None]
-            sources["shape"] = f"scene ({', '.join(keys)}), the rest preset {preset.name}"
+            sources["shape"] = (f"scene ({', '.join(keys)}), the rest preset {preset.name}" if keys
+                                else f"preset {preset.name}")
         elif preset is not None:
             v = preset.values
             a, b = v["seed.a"], v["seed.b"]

@@ -693,8 +693,8 @@ def _conic_seed(A, B, n1, n2, cx, cy, k00, k01, k10, k11, rho, rbm, inside, psi0
         # outside, a flat side facing the conic: at the minimising direction the support line is
         # at distance -h < 1 from the centre, but the support point can be anywhere along a side
         # that is flat to rounding (n = 10 moves it by dpsi^(1/9)), so no |q| < 1 was seen. The
-        # line's foot -h d is then the particle's nearest point (to the Brent tolerance); the
-        # caller keeps it only if the conic point it leads to is inside the particle
+        # line's foot h d (at distance -h) is then the particle's nearest point (to the Brent
+        # tolerance); the caller keeps it only if the conic point it leads to is inside the particle
         return True, h_low * math.cos(psi_low), h_low * math.sin(psi_low)
     return False, 0.0, 0.0
 

@@ -449,7 +449,12 @@ def test_a_wall_drawn_over_part_of_another_keeps_one_wall_there(tmp_path):
             f"{0.5 * length:.4g} mm; that stretch is left out of it") in "\n".join(told)
     assert any(f"handle {second.dxf.handle} (ARC) runs over handle {first.dxf.handle} along "
                f"{r * math.radians(60.0):.4g} mm" in w for w in told), told
-    assert any(f"handle {flip.dxf.handle} (ELLIPSE) runs over handle {ell.dxf.handle}" in w for w in told)
+    t = np.linspace(0.5, 1.0, 200001)  # the shared stretch, parameters 0.5 to 1 of the first ellipse
+    a_mm, b_mm = R_RIM + 30.0, 0.5 * (R_RIM + 30.0)
+    speed = np.hypot(a_mm * np.sin(t), b_mm * np.cos(t))
+    shared = float(np.sum(0.5 * (speed[1:] + speed[:-1]) * np.diff(t)))  # mm, trapezoids
+    assert any(f"handle {flip.dxf.handle} (ELLIPSE) runs over handle {ell.dxf.handle} along "
+               f"{shared:.4g} mm" in w for w in told), told
     assert not [w for w in base.warnings if "runs over" in w]
     # every stretch once: the walls' total length is the union's, worked by hand
     def total(k, pr):
