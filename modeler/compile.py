@@ -4,7 +4,8 @@ What it does, in order:
     1. material index space: the seeds' materials, then the walls' (scene order), shared by seeds
        and walls (`solver.model`);
     2. walls: every segment / arc / elliptic arc of each part's layers, in the part's frame at
-       t = 0 (= the world frame), with its part and material index;
+       t = 0 (= the world frame), with its part and material index; a stretch a part draws twice
+       is kept once (exact copies here, overlaps in `modeler.overlaps`), each named in a warning;
     3. parts: motion knot tables (`modeler.motion`), padded to a common K by repeating the last
        knot; rotation centre given or detected ("auto");
     4. seeds: placed by the feeds (`modeler.feeds`), masses m = ρ·t·area and inertias I = ρ·t·J
