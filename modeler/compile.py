@@ -194,7 +194,7 @@ def _walls(scene: Scene, mat_index: dict):
     kinds, params, part, mat, layer = [], [], [], [], []
     prims_by_part = {}
     duplicates = {}  # (part, layer, handle, entity, first handle, first layer) -> pieces
-    overlapping = []  # (part, layer, handle, entity, first handle, first layer, pieces, metres cut)
+    overlapping = []  # (part, layer, handle, entity, first handle, first layer, metres cut)
     for p, (pname, pspec) in enumerate(scene.spec.parts.items()):
         prims, part_layers = [], []
         seen = {}
@@ -211,8 +211,8 @@ def _walls(scene: Scene, mat_index: dict):
                 prims.append(prim)
                 part_layers.append(lname)
         prims, part_layers, cut = trim_overlaps(prims, part_layers)
-        for (lname, handle, entity, first, first_layer), (pieces, metres) in cut.items():
-            overlapping.append((pname, lname, handle, entity, first, first_layer, pieces, metres))
+        for (lname, handle, entity, first, first_layer), metres in cut.items():
+            overlapping.append((pname, lname, handle, entity, first, first_layer, metres))
         layer.extend(part_layers)
         prims_by_part[pname] = prims
         for prim in prims:
@@ -241,7 +241,7 @@ def _walls(scene: Scene, mat_index: dict):
                 + (f" ({n} pieces)" if n > 1 else ""))
         told.append(f"{scene.label}: parts.{pname}: layer {lname} handle {handle} {what}; the copy is "
                     f"left out (a wall drawn twice would push seeds with twice its stiffness)")
-    for pname, lname, handle, entity, first, first_layer, pieces, metres in overlapping:
+    for pname, lname, handle, entity, first, first_layer, metres in overlapping:
         where = "" if first_layer == lname else f" on layer {first_layer}"
         whom = "itself" if first == handle else f"handle {first}{where}"
         told.append(f"{scene.label}: parts.{pname}: layer {lname} handle {handle} ({entity}) runs over "

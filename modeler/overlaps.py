@@ -138,7 +138,7 @@ def trim_overlaps(prims, layers):
 
     Returns:
         (kept primitives, their layers, overlaps): ``overlaps`` maps (layer, handle, entity, earlier
-        handle, earlier layer) to [pieces, metres of wall cut out].
+        handle, earlier layer) to the metres of wall cut out.
         A primitive untouched is returned as the same object.
     """
     import shapely
@@ -187,9 +187,7 @@ def trim_overlaps(prims, layers):
             if removed > 0.0:
                 src, other = prim.source, prims[i].source
                 key = (layers[j], src.handle, src.entity, other.handle, layers[i])
-                entry = overlaps.setdefault(key, [0, 0.0])
-                entry[0] += 1
-                entry[1] += _metres(prim, before) - _metres(prim, intervals)
+                overlaps[key] = overlaps.get(key, 0.0) + _metres(prim, before) - _metres(prim, intervals)
         if len(intervals) == 1 and intervals[0][:2] == (0.0, full):
             continue
         kept[j] = _pieces(prim, intervals)

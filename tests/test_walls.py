@@ -729,6 +729,18 @@ def test_long_seed_near_a_small_arcs_centre_finds_the_region_on_the_span():
         assert (pt[:, 0] > 0.0).all()  # the lower-right side, on the span
 
 
+def _check_decision(decided, overlap, gap, clear, deep, where):
+    """The kernel's contact / no contact where the dense reference is clear: apart when the gap
+    exceeds ``clear`` [m], in contact when a point of the wall lies inside the seed by the margin
+    (``deep``); counts each decided case in ``decided``."""
+    if gap > clear:
+        assert overlap == 0.0, (*where, gap)
+        decided["apart"] += 1
+    elif deep:
+        assert overlap > 0.0, where
+        decided["contact"] += 1
+
+
 def _arc_gap(poly, R, a0, span):
     """Distance [m] between a polygon and the arc of radius R about the origin, CCW from a0 by span,
     that it does not cross: the least of its vertices' distances to the arc, the arc's ends'
@@ -787,12 +799,7 @@ def test_apart_certificates_never_hide_a_contact():
         poly = _polygon(shape, pose)
         deep = shapely.contains_xy(poly.buffer(-1e-6 * size), x, y).any()  # the arc enters by more
         gap = 0.0 if poly.intersects(LineString(np.column_stack([x, y]))) else _arc_gap(poly, R, a0, span)
-        if gap > 1e-6 * size:
-            assert ov[0] == 0.0, (k, shape, R, inside, span, gap)
-            decided["apart"] += 1
-        elif deep:
-            assert ov[0] > 0.0, (k, shape, R, inside, span)
-            decided["contact"] += 1
+        _check_decision(decided, ov[0], gap, 1e-6 * size, deep, (k, shape, R, inside, span))
     assert min(decided.values()) >= 60, decided
 
 
@@ -876,10 +883,5 @@ def test_conic_apart_tests_never_hide_a_contact_off_the_centre_line(kind):
             gap = poly.distance(LineString(near_pts) if len(near_pts) > 1 else Point(near_pts[0]))
         else:
             gap = pad - chord
-        if gap > 1e-6 * size + sagitta:
-            assert ov[0] == 0.0, (k, shape, a, inside, span, gap)
-            decided["apart"] += 1
-        elif deep:
-            assert ov[0] > 0.0, (k, shape, a, inside, span)
-            decided["contact"] += 1
+        _check_decision(decided, ov[0], gap, 1e-6 * size + sagitta, deep, (k, shape, a, inside, span))
     assert min(decided.values()) >= 40, decided
