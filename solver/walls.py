@@ -48,10 +48,23 @@ Consequences to know: a polyline joint is shared by two walls, so on its own eac
 seed straddling it a contact (a face contact and a vertex contact, or two face contacts), counting
 the overlap twice; the engine's joint rule (below) keeps one. One contact per (particle, wall): if the full
 curve cuts the particle in four points (a long or flat seed across a tight curve, e.g. a 4 x 1 mm
-n = 10 seed in a cell of radius < ~8 mm), the region around the seed point found first is used.
-Degenerate input: a circle or ellipse lying wholly inside the particle (no crossing at all) gives
-code 2 with normal from the particle centre to the conic centre, point the conic centre and overlap
-= the ray from the conic centre to the particle boundary plus the conic's larger semi-axis.
+n = 10 seed in a cell of radius < ~8 mm), the region around the seed point found first is used,
+unless its chord misses the span while an end or the middle of the span is inside the particle:
+then the region around that point (the force then jumps where the region used changes).
+Degenerate input, reached only by a seed deep over a curve smaller than itself (a fillet):
+
+- a circle or ellipse lying wholly inside the particle (no crossing at all) gives code 2 with
+  normal from the particle centre to the conic centre, point the conic centre and overlap = the ray
+  from the conic centre to the particle boundary plus the conic's larger semi-axis. "Wholly
+  inside" is checked by `_conic_probe` (a scan of the whole conic) when the march went once round
+  without leaving the particle: its doubling steps can jump over a short stretch outside, and a
+  phantom code 2 there, a seed-sized overlap with a span lying in the uncovered stretch, was seen
+  in a sample run. When the particle's centre is outside the conic but the particle covers the
+  conic's centre, no boundary point lies inside the conic for the seed search to find; the probe
+  then looks for a conic point inside the particle.
+- a particle covering more than half of the conic: ``D`` is the bisector's point on the arc inside
+  the particle, on the far side of the conic centre from the chord, and ``n_f`` is turned to keep
+  ``D`` on its side of ``E`` (`_conic_chord`); continuous as that arc passes a half turn.
 
 Algorithms. Segment: support point along ``n_f`` (closed form via `solver.shapes`) gives an exact
 apart test and a point inside the particle on the line; the crossings are the two roots of the convex
@@ -136,10 +149,10 @@ from numba import njit
 
 from solver._jit import CACHE, FASTMATH
 from solver.model import WALL_ARC, WALL_ELLIPSE_ARC, WALL_SEGMENT
-from solver.shapes import _dir_derivs_inv, _grad_local, _support_local, check_shapes
+from solver.shapes import _F_local, _dir_derivs_inv, _grad_local, _support_local, check_shapes
 
 __all__ = ["wall_contact_batch", "wall_bbox", "wall_endpoints", "wall_tangents", "wall_joints",
-           "joint_kind", "WALL_MARCH_MAX", "WALL_SCAN", "WALL_SCAN_CONE", "JOINT_TOL",
+           "joint_kind", "WALL_MARCH_MAX", "WALL_SCAN", "WALL_SCAN_CONE", "WALL_PROBE", "JOINT_TOL",
            "SMOOTH_JOINT_DEG", "JOINT_MAX", "JointError", "JOINT_SMOOTH", "JOINT_WEDGE_SELF",
            "JOINT_WEDGE_OTHER", "JOINT_CONCAVE", "JOINT_CONVEX", "JOINT_SMOOTH_KIND"]
 
@@ -149,6 +162,9 @@ WALL_MARCH_MAX = 64
 WALL_SCAN = 24
 #: Directions scanned over the particle's cone as seen from the conic centre before Brent.
 WALL_SCAN_CONE = 16
+#: Conic parameters scanned (`_conic_probe`) when the march went once round without leaving the
+#: particle, or the particle covers the conic centre with no boundary point inside the conic
+WALL_PROBE = 64
 #: First marching step along an arc, as a fraction of the particle's smaller semi-axis (arc length).
 _MARCH_FRAC = 0.05
 #: Relative margin on the bounding radius so bracket ends are strictly outside the particle.
@@ -813,6 +829,132 @@ def _march(cx, cy, Mx, My, mx, my, A, B, n1, n2, u_in, sgn, lim, h0, u_first, xt
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
+def _conic_probe(want_out, cx, cy, Mx, My, mx, my, A, B, n1, n2, u0, width, max_iter):
+    """A conic parameter in ``[u0, u0 + width]`` outside (``want_out``) or inside the particle.
+
+    Scans ``WALL_PROBE`` evenly spaced parameters and stops at the first that qualifies; failing
+    that, golden-section search for the extreme of F (largest when ``want_out``, else smallest)
+    within a step of the best sample. Used only where the cheap paths have nothing to go on: the
+    march went once round the conic without leaving the particle (a short stretch outside could lie
+    between two of its doubling steps), and a particle that covers the conic's centre without any
+    boundary point inside the conic. Returns ``(found, u)``.
+    """
+    sg = 1.0 if want_out else -1.0
+    step = width / (WALL_PROBE - 1)
+    best = -1e300
+    ub = u0
+    for k in range(WALL_PROBE):
+        u = u0 + step * k
+        f = _curve_g(_MODE_CONIC, u, cx, cy, Mx, My, mx, my, A, B, n1, n2)[0]
+        if (f >= 0.0) if want_out else (f < 0.0):
+            return True, u
+        if sg * f > best:
+            best = sg * f
+            ub = u
+    cg = 0.5 * (3.0 - math.sqrt(5.0))
+    a = ub - step
+    b = ub + step
+    x1 = a + cg * (b - a)
+    x2 = b - cg * (b - a)
+    f1 = sg * _curve_g(_MODE_CONIC, x1, cx, cy, Mx, My, mx, my, A, B, n1, n2)[0]
+    f2 = sg * _curve_g(_MODE_CONIC, x2, cx, cy, Mx, My, mx, my, A, B, n1, n2)[0]
+    for _ in range(max_iter):
+        if f1 >= 0.0 if want_out else f1 > 0.0:
+            return True, x1
+        if f2 >= 0.0 if want_out else f2 > 0.0:
+            return True, x2
+        if f1 > f2:
+            b = x2
+            x2 = x1
+            f2 = f1
+            x1 = a + cg * (b - a)
+            f1 = sg * _curve_g(_MODE_CONIC, x1, cx, cy, Mx, My, mx, my, A, B, n1, n2)[0]
+        else:
+            a = x1
+            x1 = x2
+            f1 = f2
+            x2 = b - cg * (b - a)
+            f2 = sg * _curve_g(_MODE_CONIC, x2, cx, cy, Mx, My, mx, my, A, B, n1, n2)[0]
+    return False, ub
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _conic_chord(A, B, n1, n2, cx, cy, Mx, My, mx, my, k00, k01, k10, k11, inside, us, h0, ua0, ub0, big, rb,
+                 xtol, xtol_len, max_iter):
+    """The crossings around a conic parameter ``us`` inside the particle, then D and C.
+
+    ``ua0``, ``ub0``: warm-start trials for the crossings (NaN for none). Returns
+    ``(status, uA, uB, uD, tD, tC, ex, ey, nfx, nfy)``: status 1 found, 2 the whole conic is
+    inside the particle (no crossing anywhere: checked by `_conic_probe`, not only by the march),
+    0 a zero-length chord (tangency to round-off), -1 a root solve failed.
+
+    ``D`` is the conic's point on the bisector that lies on the arc inside the particle, and
+    ``n_f`` is oriented by it: from ``E`` toward ``D`` when the centre is inside the conic, from
+    ``D`` toward ``E`` when outside. While that arc is the shorter one this is the chord's own
+    side (away from the conic centre / the particle centre); a particle covering more than half of
+    a small circle gets the far root, continuous as the arc passes a half turn (then ``E`` is the
+    conic centre and only ``D`` says which way), instead of a D outside the particle and no overlap.
+    """
+    nan = math.nan
+    uA, sa = _march(cx, cy, Mx, My, mx, my, A, B, n1, n2, us, -1.0, us - _TWO_PI, h0, ua0, xtol, max_iter)
+    sb = 0
+    uB = us
+    if sa == 1:
+        uB, sb = _march(cx, cy, Mx, My, mx, my, A, B, n1, n2, us, 1.0, uA + _TWO_PI, h0, ub0, xtol, max_iter)
+    if sa < 0 or sb < 0:
+        return -1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    if sa == 0 or sb == 0 or uB - uA >= _TWO_PI:
+        # no exit seen once round: a short stretch outside can hide between two doubling steps
+        found, u_out = _conic_probe(True, cx, cy, Mx, My, mx, my, A, B, n1, n2, us, _TWO_PI, max_iter)
+        if not found:
+            return 2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        u_out = us + _mod2pi(u_out - us)
+        uA, sa = _march(cx, cy, Mx, My, mx, my, A, B, n1, n2, us, -1.0, u_out - _TWO_PI, h0, nan, xtol, max_iter)
+        uB, sb = _march(cx, cy, Mx, My, mx, my, A, B, n1, n2, us, 1.0, u_out, h0, nan, xtol, max_iter)
+        if sa != 1 or sb != 1:
+            return -1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    ax_, ay_ = cx + Mx * math.cos(uA) + mx * math.sin(uA), cy + My * math.cos(uA) + my * math.sin(uA)
+    bx_, by_ = cx + Mx * math.cos(uB) + mx * math.sin(uB), cy + My * math.cos(uB) + my * math.sin(uB)
+    ex = 0.5 * (ax_ + bx_)
+    ey = 0.5 * (ay_ + by_)
+    chx = bx_ - ax_
+    chy = by_ - ay_
+    lch = math.sqrt(chx * chx + chy * chy)
+    if lch <= 0.0:
+        return 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    nfx = chy / lch
+    nfy = -chx / lch
+    if inside:
+        if nfx * (ex - cx) + nfy * (ey - cy) < 0.0:
+            nfx, nfy = -nfx, -nfy
+    elif nfx * ex + nfy * ey < 0.0:
+        nfx, nfy = -nfx, -nfy
+    # D: the bisector E + t n_f meets the conic: |q(t)| = 1 in mapped space (E is inside the conic)
+    qex = k00 * (ex - cx) + k01 * (ey - cy)
+    qey = k10 * (ex - cx) + k11 * (ey - cy)
+    qnx = k00 * nfx + k01 * nfy
+    qny = k10 * nfx + k11 * nfy
+    qa = qnx * qnx + qny * qny
+    qb = qex * qnx + qey * qny
+    qc = qex * qex + qey * qey - 1.0
+    sq = math.sqrt(max(qb * qb - qa * qc, 0.0))
+    tD = (-qb + sq) / qa if inside else (-qb - sq) / qa
+    rD = _mod2pi(math.atan2(qey + tD * qny, qex + tD * qnx) - uA)
+    if rD >= uB - uA:
+        # that root lies off the arc inside the particle (it covers more than half the conic):
+        # D is the other root, and n_f turns round so that D keeps its side of E
+        tD = (-qb - sq) / qa if inside else (-qb + sq) / qa
+        rD = _mod2pi(math.atan2(qey + tD * qny, qex + tD * qnx) - uA)
+        nfx, nfy = -nfx, -nfy
+        tD = -tD
+    uD = uA + rD
+    tC, okc = _ray_exit(ex, ey, nfx, nfy, A, B, n1, n2, rb, -1.0, xtol_len, max_iter)
+    if not okc:
+        return -1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    return 1, uA, uB, uD, tD, tC, ex, ey, nfx, nfy
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
 def _beyond_arc_ends(A, B, n1, n2, cx, cy, Mx, My, mx, my, a0, a1):
     """True if the particle (at the origin, unrotated) lies wholly beyond one end of a circular arc
     c + M cos u + m sin u, u in [a0, a1], a1 - a0 < pi: past the line through the centre and the
@@ -967,78 +1109,75 @@ def _conic_local(A, B, n1, n2, cx, cy, Mx, My, mx, my, a0, a1, disc, circle, tol
                                        max_iter, a0, a1 - a0)
             if not ok:
                 warm[2] = 0.0
-                return 0, 0.0, 0.0, 0.0, 0.0, 0.0
-            # the segment (mapped centre -> far support point) crosses the unit circle inside the particle
-            ddx = px_ - qcx
-            ddy = py_ - qcy
-            qa = ddx * ddx + ddy * ddy
-            qb = qcx * ddx + qcy * ddy
-            qc = qcx * qcx + qcy * qcy - 1.0
-            disc_q = max(qb * qb - qa * qc, 0.0)
-            if inside:
-                tau = (-qb + math.sqrt(disc_q)) / qa
+                if inside or _F_local(cx, cy, A, B, n1, n2) >= 0.0:
+                    return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+                # outside, yet the particle covers the conic's centre: no boundary point of it lies
+                # inside the conic (the support search found none), so the whole conic may lie
+                # inside the particle (an elongated seed over a small fillet's circle). Any conic
+                # point inside is a seed; the chord below decides the rest
+                found, us = _conic_probe(False, cx, cy, Mx, My, mx, my, A, B, n1, n2, 0.0, _TWO_PI, max_iter)
+                if not found:
+                    return 0, 0.0, 0.0, 0.0, 0.0, 0.0
             else:
-                tau = (-qb - math.sqrt(disc_q)) / qa
-            us = math.atan2(qcy + tau * ddy, qcx + tau * ddx)
-            if _curve_g(_MODE_CONIC, us, cx, cy, Mx, My, mx, my, A, B, n1, n2)[0] >= 0.0:
-                warm[2] = 0.0
-                return 0, 0.0, 0.0, 0.0, 0.0, 0.0  # tangency to round-off: zero overlap
+                # the segment (mapped centre -> far support point) crosses the unit circle inside the
+                # particle
+                ddx = px_ - qcx
+                ddy = py_ - qcy
+                qa = ddx * ddx + ddy * ddy
+                qb = qcx * ddx + qcy * ddy
+                qc = qcx * qcx + qcy * qcy - 1.0
+                disc_q = max(qb * qb - qa * qc, 0.0)
+                if inside:
+                    tau = (-qb + math.sqrt(disc_q)) / qa
+                else:
+                    tau = (-qb - math.sqrt(disc_q)) / qa
+                us = math.atan2(qcy + tau * ddy, qcx + tau * ddx)
+                if _curve_g(_MODE_CONIC, us, cx, cy, Mx, My, mx, my, A, B, n1, n2)[0] >= 0.0:
+                    warm[2] = 0.0
+                    return 0, 0.0, 0.0, 0.0, 0.0, 0.0  # tangency to round-off: zero overlap
         h0 = _MARCH_FRAC * min(A, B) / big
         ua0 = math.nan
         ub0 = math.nan
         if warm[2] != 0.0:
             ua0 = us + _wrap(warm[0] - us)
             ub0 = us + _wrap(warm[1] - us)
-        uA, sa = _march(cx, cy, Mx, My, mx, my, A, B, n1, n2, us, -1.0, us - _TWO_PI, h0, ua0, xtol, max_iter)
-        sb = 0
-        uB = us
-        if sa == 1:
-            uB, sb = _march(cx, cy, Mx, My, mx, my, A, B, n1, n2, us, 1.0, uA + _TWO_PI, h0, ub0, xtol, max_iter)
-        if sa < 0 or sb < 0:
-            warm[2] = 0.0
-            return -1, 0.0, 0.0, 0.0, 0.0, 0.0
-        if sa == 0 or sb == 0 or uB - uA >= _TWO_PI:
-            # the whole conic (on that side) stays inside the particle: degenerate fallback, code 2
-            warm[2] = 0.0
-            dcx = cx
-            dcy = cy
-            dd = math.sqrt(dcx * dcx + dcy * dcy)
-            if dd == 0.0:
+        span = a1 - a0
+        for attempt in range(2):
+            st, uA, uB, uD, tD, tC, ex, ey, nfx, nfy = _conic_chord(
+                A, B, n1, n2, cx, cy, Mx, My, mx, my, k00, k01, k10, k11, inside, us, h0, ua0, ub0, big, rb,
+                xtol, xtol_len, max_iter)
+            if st == -1:
+                warm[2] = 0.0
                 return -1, 0.0, 0.0, 0.0, 0.0, 0.0
-            s_out, ok = _ray_exit(cx, cy, dcx / dd, dcy / dd, A, B, n1, n2, rb, -1.0, xtol_len, max_iter)
-            return 2, s_out + big, dcx / dd, dcy / dd, cx, cy
-        ax_, ay_ = cx + Mx * math.cos(uA) + mx * math.sin(uA), cy + My * math.cos(uA) + my * math.sin(uA)
-        bx_, by_ = cx + Mx * math.cos(uB) + mx * math.sin(uB), cy + My * math.cos(uB) + my * math.sin(uB)
-        ex = 0.5 * (ax_ + bx_)
-        ey = 0.5 * (ay_ + by_)
-        chx = bx_ - ax_
-        chy = by_ - ay_
-        lch = math.sqrt(chx * chx + chy * chy)
-        if lch <= 0.0:
-            warm[2] = 0.0
-            return 0, 0.0, 0.0, 0.0, 0.0, 0.0
-        nfx = chy / lch
-        nfy = -chx / lch
-        if inside:
-            if nfx * (ex - cx) + nfy * (ey - cy) < 0.0:
-                nfx, nfy = -nfx, -nfy
-        elif nfx * ex + nfy * ey < 0.0:
-            nfx, nfy = -nfx, -nfy
-        # D: the bisector E + t n_f meets the conic: |q(t)| = 1 in mapped space (E is inside the conic)
-        qex = k00 * (ex - cx) + k01 * (ey - cy)
-        qey = k10 * (ex - cx) + k11 * (ey - cy)
-        qnx = k00 * nfx + k01 * nfy
-        qny = k10 * nfx + k11 * nfy
-        qa = qnx * qnx + qny * qny
-        qb = qex * qnx + qey * qny
-        qc = qex * qex + qey * qey - 1.0
-        sq = math.sqrt(max(qb * qb - qa * qc, 0.0))
-        tD = (-qb + sq) / qa if inside else (-qb - sq) / qa
-        uD = us + _wrap(math.atan2(qey + tD * qny, qex + tD * qnx) - us)
-        tC, okc = _ray_exit(ex, ey, nfx, nfy, A, B, n1, n2, rb, -1.0, xtol_len, max_iter)
-        if not okc:
-            warm[2] = 0.0
-            return -1, 0.0, 0.0, 0.0, 0.0, 0.0
+            if st == 0:
+                warm[2] = 0.0
+                return 0, 0.0, 0.0, 0.0, 0.0, 0.0  # tangency to round-off: zero overlap
+            if st == 2:
+                # the whole conic stays inside the particle: degenerate fallback, code 2
+                warm[2] = 0.0
+                dd = math.sqrt(cx * cx + cy * cy)
+                if dd == 0.0:
+                    return -1, 0.0, 0.0, 0.0, 0.0, 0.0
+                s_out, ok = _ray_exit(cx, cy, cx / dd, cy / dd, A, B, n1, n2, rb, -1.0, xtol_len, max_iter)
+                return 2, s_out + big, cx / dd, cy / dd, cx, cy
+            if attempt == 1 or span >= _TWO_PI * (1.0 - 1e-12) or _pick_case(uA, uB, uD, a0, a1, True)[0] != 0:
+                break
+            # the chord around this seed misses the span, but the conic may cut the particle twice
+            # (four crossings: a long seed across a small circle) with the span in the other piece:
+            # a span end or its middle inside the particle is a seed there
+            again = False
+            for e in range(3):
+                ue = a0 if e == 0 else (a1 if e == 1 else a0 + 0.5 * span)
+                if _mod2pi(ue - uA) < uB - uA:
+                    continue
+                if _curve_g(_MODE_CONIC, ue, cx, cy, Mx, My, mx, my, A, B, n1, n2)[0] < 0.0:
+                    us = ue
+                    ua0 = math.nan
+                    ub0 = math.nan
+                    again = True
+                    break
+            if not again:
+                break
     case, u_end, end = _pick_case(uA, uB, uD, a0, a1, True)
     if case == 0:
         warm[2] = 0.0

@@ -885,3 +885,55 @@ def test_conic_apart_tests_never_hide_a_contact_off_the_centre_line(kind):
             gap = pad - chord
         _check_decision(decided, ov[0], gap, 1e-6 * size + sagitta, deep, (k, shape, a, inside, span))
     assert min(decided.values()) >= 40, decided
+
+
+@pytest.mark.parametrize("kind", [WALL_ARC, WALL_ELLIPSE_ARC], ids=["circle", "ellipse"])
+def test_small_curves_inside_or_across_a_seed_are_decided_like_the_dense_polygon(kind):
+    """Small fillets (circles, or ellipses of ratio 0.4–1, of 0.8–3 mm: smaller than the seed) with
+    the seed's centre anywhere within 1.2 seed sizes of the curve: the curve wholly inside the seed,
+    most of it inside with the centre in or out of it, the span in the uncovered part. Seeds get
+    there only by a deep overlap, but a seed must never pass through a wall for want of a contact.
+    The kernel's contact / no contact against the dense seed polygon and a dense polyline of the
+    span; code 2 (the whole-curve fallback) only where every point of the whole curve lies inside
+    the seed; no failure, and every overlap finite.
+
+    Before, ~3 % of such configurations were wrong: a curve wholly inside an elongated seed whose
+    centre lies outside it was reported apart (no boundary point of the seed inside the curve for
+    the support search to find); a seed covering more than half of it from the inside put D off the
+    seed, so no overlap; and the march's doubling steps jumped over a short stretch outside the
+    seed and called the whole curve inside (code 2, a seed-sized phantom overlap when the span lay
+    in that stretch)."""
+    rng = np.random.default_rng(13 + kind)
+    decided = {"apart": 0, "contact": 0}
+    whole = 0
+    for k in range(160):
+        shape = SHAPES[k % len(SHAPES)]
+        size = max(shape[:2])
+        a = [0.8e-3, 1.5e-3, 3e-3][k % 3]
+        ratio = 1.0 if kind == WALL_ARC else rng.uniform(0.4, 1.0)
+        span = [2 * math.pi, 1.0, 0.2][(k // 3) % 3]
+        t0 = rng.uniform(0, 2 * np.pi)
+        rot = rng.uniform(0, 2 * np.pi)
+        t = t0 + rng.uniform(0, 1) * span
+        (p,), (nrm,) = _ellipse_point(a, ratio, np.array([t]))
+        c = _rot(rot) @ (p + rng.uniform(-1.2, 1.2) * size * nrm)
+        pose = np.array([c[0], c[1], rng.uniform(0, 2 * np.pi)])
+        major = _rot(rot) @ np.array([a, 0.0])
+        if kind == WALL_ARC:
+            params = np.array([0.0, 0.0, a, t0 + rot, t0 + rot + span, 0.0, 0.0, 0.0])
+        else:
+            params = np.array([0.0, 0.0, major[0], major[1], ratio, t0, t0 + span, 0.0])
+        code, ov, nx, ny, px, py = _wall_contact(*pose, *shape, kind, params, 1e-10, 50, np.zeros(4))
+        where = (k, shape, a, ratio, span, pose)
+        assert code >= 0 and math.isfinite(ov), where
+        poly = _polygon(shape, pose)
+        pts = (_rot(rot) @ _ellipse_point(a, ratio, np.linspace(t0, t0 + span, 4001))[0].T).T
+        deep = shapely.contains_xy(poly.buffer(-1e-6 * size), pts[:, 0], pts[:, 1]).any()
+        gap = 0.0 if poly.intersects(LineString(pts)) else poly.distance(LineString(pts))
+        _check_decision(decided, ov, gap, 2e-6 * size, deep, where)
+        ring = (_rot(rot) @ _ellipse_point(a, ratio, np.linspace(0, 2 * np.pi, 4001))[0].T).T
+        inside_all = shapely.contains_xy(poly.buffer(1e-6 * size), ring[:, 0], ring[:, 1]).all()
+        if code == 2:
+            assert inside_all, where
+        whole += inside_all
+    assert min(decided.values()) >= 30 and whole >= 15, (decided, whole)
