@@ -57,6 +57,10 @@ ANGLE_TOL = 1e-12
 # Hard cap on the number of points a single curve is sampled with (protects against absurd
 # chord tolerances on huge curves).
 MAX_SAMPLES = 200_000
+# An ellipse whose axis ratio is within this of 1 is a circle and is returned as an `Arc`: some
+# CAD exports write circles as ELLIPSE entities (ratio 1.0), and a wall of the circle kind gets
+# the solver's circle paths and meets the ARC or CIRCLE drawn on the same curve in overlap checks.
+CIRCLE_RATIO_TOL = 1e-9
 
 # Gauss-Legendre nodes for the elliptic arc length (32 nodes per sub-interval of <= π/16 rad:
 # the integrand is analytic, the quadrature error is far below 1e-12 relative for ratio >= 1e-3).
@@ -405,8 +409,12 @@ def make_elliptic_arc(center, major, ratio: float, start: float, end: float, sou
                       full: bool = False):
     """An `EllipticArc` from CCW parameters [rad] in any range, with a ratio possibly > 1 (then
     the axes are swapped: the new major is ratio·rot90(major), parameters shift by -π/2).
-    Returns None if the span is empty."""
+    A ratio within CIRCLE_RATIO_TOL of 1 gives the `Arc` of the same points (the parameter t is
+    then the angle t + angle(major)). Returns None if the span is empty."""
     major = np.asarray(major, dtype=np.float64)[:2]
+    if abs(ratio - 1.0) <= CIRCLE_RATIO_TOL:
+        phi = math.atan2(major[1], major[0])
+        return make_arc(center, math.hypot(major[0], major[1]), start + phi, end + phi, source, full)
     if ratio > 1.0:
         major = ratio * _rot90(major)
         ratio = 1.0 / ratio

@@ -137,6 +137,23 @@ def test_elliptic_ratio_above_one_swaps_axes():
     np.testing.assert_allclose(e.point(np.linspace(e.start, e.end, 5)), ref, atol=1e-12)
 
 
+def test_an_ellipse_of_ratio_one_is_the_arc_of_the_same_points():
+    # Some exports write circles as ELLIPSE (ratio 1.0): the wall is then a circular arc, so it gets
+    # the circle's solver paths and meets an ARC on the same circle in the overlap checks. The
+    # points are those of the ellipse formula c + M cos t + rot90(M) sin t.
+    c = np.array([0.01, -0.02])
+    major = np.array([-0.003, 0.004])  # |M| = 5 mm, at 126.87 deg
+    t0, t1 = 5.5, 5.5 + 2.0  # wraps through 2π in angle
+    e = make_elliptic_arc(c, major, 1.0, t0, t1, SRC)
+    assert isinstance(e, Arc) and e.radius == pytest.approx(0.005, rel=1e-15)
+    ref = ellipse_points(c, major, 1.0, t0, t1, n=9)
+    np.testing.assert_allclose([e.point(a) for a in np.linspace(e.start, e.end, 9)], ref, atol=1e-15)
+    assert e.span == pytest.approx(2.0, abs=1e-12)
+    full = make_elliptic_arc(c, major, 1.0 - 1e-12, 0.0, TWO_PI, SRC, full=True)
+    assert isinstance(full, Arc) and full.span == pytest.approx(TWO_PI, abs=1e-15)
+    assert isinstance(make_elliptic_arc(c, major, 1.0 - 1e-6, t0, t1, SRC), EllipticArc)
+
+
 def test_full_ellipse_length_vs_gauss_kummer_series():
     a, b = 0.03, 0.01
     e = EllipticArc((0, 0), (a, 0), b / a, 0.0, TWO_PI, SRC)

@@ -466,6 +466,31 @@ def test_a_wall_drawn_over_part_of_another_keeps_one_wall_there(tmp_path):
     assert total(kind, par) - total(bkind, bpar) == pytest.approx(added, rel=1e-12)
 
 
+def test_a_circle_drawn_again_as_an_ellipse_of_ratio_one_is_one_wall(tmp_path):
+    """Some exports write a circle as an ELLIPSE of ratio 1. Drawn over a CIRCLE of the same part it
+    pushed seeds twice along the whole ring (an elliptic arc was never compared with a circle);
+    it is now the circle's arc and is trimmed like an ARC over it: one wall, one warning."""
+    path = make_scene(tmp_path)
+    doc = ezdxf.readfile(tmp_path / "meter.dxf")
+    msp = doc.modelspace()
+    cx, cy = CENTER
+    r = R_RIM + 20.0  # clear of the meter's arcs
+    circle = msp.add_circle((cx, cy), r, dxfattribs={"layer": "HOPPER"})
+    again = msp.add_ellipse((cx, cy), major_axis=(0.0, r), ratio=1.0, start_param=0.0, end_param=2 * math.pi,
+                            dxfattribs={"layer": "HOPPER"})
+    doc.saveas(tmp_path / "meter.dxf")
+    scene = load_scene(path)
+    model, info = compile_scene(scene)
+    kind, par = _walls_on(model, "housing")
+    ring = par[(kind == WALL_ARC) & (np.abs(par[:, 2] - r * 1e-3) < 1e-12)]
+    assert len(ring) == 1 and ring[0, 4] - ring[0, 3] == pytest.approx(2 * math.pi, abs=1e-12)
+    ell = par[kind == WALL_ELLIPSE_ARC]
+    assert not (np.abs(np.hypot(ell[:, 2], ell[:, 3]) - r * 1e-3) < 1e-9).any()
+    told = [w for w in info.warnings if "runs over" in w]
+    assert len(told) == 1 and f"handle {again.dxf.handle} (ELLIPSE) runs over handle {circle.dxf.handle}" in told[0]
+    assert f"along {2 * math.pi * r:.4g} mm" in told[0]
+
+
 def test_a_drawing_read_in_the_wrong_unit_is_named(tmp_path):
     """The test meter is drawn in mm (about 0.2 m across). Marked as inches it is 25.4 times too big,
     a 5 m meter, and ran without a word; marked as metres its 100 m fill region took minutes and
