@@ -7,7 +7,8 @@ What it does, in order:
        t = 0 (= the world frame), with its part and material index; a stretch a part draws twice
        is kept once (exact copies here, overlaps in `modeler.overlaps`), each named in a warning;
     3. parts: motion knot tables (`modeler.motion`), padded to a common K by repeating the last
-       knot; rotation centre given or detected ("auto");
+       knot; rotation centre given or detected ("auto"); a part whose walls move faster than
+       WALL_SPEED_MAX (3000 rpm typed for 30) is named in a warning;
     4. seeds: placed by the feeds (`modeler.feeds`), masses m = ρ·t·area and inertias I = ρ·t·J
        from `solver.shapes`;
     5. the (M, M) pair tables, resolving kn "auto" / "elastic" (`modeler.materials`);
@@ -138,6 +139,9 @@ SCALE_MAX = 2.0
 #: Walls spanning fewer than this many of the largest seed's widths are named (a drawing read in
 #: too small a unit).
 SCALE_MIN_SEEDS = 4.0
+#: A moving part whose walls move faster than this [m/s] is named (a seed meter's cell wheel runs
+#: at 10-60 r/min, its rim well under 2 m/s)
+WALL_SPEED_MAX = 5.0
 
 
 def _scale_warnings(scene: Scene, prims) -> list:
@@ -158,6 +162,32 @@ def _scale_warnings(scene: Scene, prims) -> list:
         return [f"the walls span {span * 1e3:.4g} mm across, less than {SCALE_MIN_SEEDS:g} seeds of "
                 f"{widest * 1e3:.4g} mm: {check}"]
     return []
+
+
+def _speed_warnings(scene: Scene, label: str, prims_by_part: dict, part_center, part_omega, part_vel) -> list:
+    """A speed typed in the wrong unit or with a digit too many (3000 rpm for 30) runs, slowly and
+    with seeds flung off or through the walls. Name a part whose walls move faster than
+    WALL_SPEED_MAX at any knot: the farthest wall point from the rotation centre times the largest
+    |omega|, or the largest translation speed."""
+    out = []
+    for p, (pname, pspec) in enumerate(scene.spec.parts.items()):
+        kind = pspec.motion.kind
+        if kind == "rotate":
+            w = float(np.abs(part_omega[p]).max())
+            pts = np.vstack([prim.sample(1e-6) for prim in prims_by_part[pname]])
+            r = float(np.hypot(*(pts - part_center[p]).T).max())
+            if w * r > WALL_SPEED_MAX:
+                out.append(f"{label}: parts.{pname}.motion: its walls move at up to {w * r:.3g} m/s "
+                           f"({w * 60.0 / (2.0 * math.pi):.4g} r/min at {r * 1e3:.4g} mm from the "
+                           f"centre); a seed meter's walls move well under {WALL_SPEED_MAX:g} m/s: check the "
+                           f"speed (rpm is revolutions per minute)")
+        elif kind == "translate":
+            v = float(np.hypot(part_vel[p, :, 0], part_vel[p, :, 1]).max())
+            if v > WALL_SPEED_MAX:
+                out.append(f"{label}: parts.{pname}.motion: it moves at up to {v:.3g} m/s; a seed "
+                           f"meter's parts move well under {WALL_SPEED_MAX:g} m/s: check the velocity "
+                           f"(m/s)")
+    return out
 
 
 def _feed_across_loop_warnings(scene: Scene, label: str, pos, feed_of=None) -> list:
@@ -474,7 +504,8 @@ def compile_scene(scene: Scene):
                 + [f"{label}: layer {n} is {hidden[n]} in the drawing; the scene maps it, so its walls "
                    f"are in the model" for n in sorted(used) if n in hidden]
                 + _region_wall_warnings(scene, label)
-                + _part_gap_warnings(scene, label) + duplicates)
+                + _part_gap_warnings(scene, label) + duplicates
+                + _speed_warnings(scene, label, prims_by_part, part_center, part_omega, part_vel))
     # domain (before the feeds: a region outside it is the mistake to name, not its capacity)
     every = [p for layer in scene.drawing.layers.values() for p in layer_primitives(layer)]
     if spec.domain.box is not None:

@@ -579,3 +579,25 @@ def test_a_part_on_a_frozen_layer_is_named(tmp_path):
     hidden = [w for w in info.warnings if "in the drawing; the scene maps it" in w]
     assert hidden == [f"{scene.label}: layer HOPPER is frozen in the drawing; the scene maps it, so its "
                       "walls are in the model"]
+
+
+@pytest.mark.parametrize("motion, says", [
+    ("rpm = 3000.0", "its walls move at up to"),
+    ("table = [[0.0, 0.0], [0.5, 30.0], [1.0, 2500.0]]", "its walls move at up to"),
+])
+def test_a_wheel_speed_a_seed_meter_never_runs_is_named(tmp_path, motion, says):
+    """3000 rpm typed for 30 ran without a word, seeds flung off or through the cells. The rim
+    speed is worked by hand from the drawing: the wheel's farthest wall point from its centre
+    times the largest |omega| of the table; 30 rpm (the test meter's) says nothing."""
+    _, ok = compiled(tmp_path)
+    assert not [w for w in ok.warnings if "walls move" in w]
+    (tmp_path / "fast").mkdir()
+    model, info = compiled(tmp_path / "fast", edit(BASE, "rpm = 30.0", motion))
+    told = [w for w in info.warnings if "walls move" in w]
+    assert len(told) == 1 and f": parts.wheel.motion: {says}" in told[0], told
+    rpm = 3000.0 if "3000" in motion else 2500.0
+    kind, par = _walls_on(model, "wheel")
+    c = model.part_center[0]
+    far = max(float(np.hypot(*(row[:2] - c)) + row[2]) if k == WALL_ARC else
+              float(max(np.hypot(*(row[:2] - c)), np.hypot(*(row[2:4] - c)))) for k, row in zip(kind, par))
+    assert f"{rpm * 2 * math.pi / 60 * far:.3g} m/s ({rpm:.4g} r/min at {far * 1e3:.4g} mm" in told[0], told
