@@ -172,7 +172,7 @@ def _speed_warnings(scene: Scene, label: str, prims_by_part: dict, part_center, 
     out = []
     for p, (pname, pspec) in enumerate(scene.spec.parts.items()):
         kind = pspec.motion.kind
-        if kind == "rotate":
+        if kind == "rotate" and prims_by_part[pname]:
             w = float(np.abs(part_omega[p]).max())
             pts = np.vstack([prim.sample(1e-6) for prim in prims_by_part[pname]])
             r = float(np.hypot(*(pts - part_center[p]).T).max())

@@ -879,6 +879,23 @@ def _conic_probe(want_out, cx, cy, Mx, My, mx, my, A, B, n1, n2, u0, width, max_
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
+def _span_point_inside(cx, cy, Mx, My, mx, my, A, B, n1, n2, rb, a0, span, uA, uB):
+    """The first of the span's start, end and middle that lies inside the particle (bounding radius
+    ``rb``) and off the chord region ``(uA, uB)``; NaN if none."""
+    for e in range(3):
+        ue = a0 if e == 0 else (a0 + span if e == 1 else a0 + 0.5 * span)
+        if _mod2pi(ue - uA) < uB - uA:
+            continue
+        c = math.cos(ue)
+        s = math.sin(ue)
+        px = cx + Mx * c + mx * s
+        py = cy + My * c + my * s
+        if px * px + py * py < rb * rb and _F_local(px, py, A, B, n1, n2) < 0.0:
+            return ue
+    return math.nan
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
 def _conic_chord(A, B, n1, n2, cx, cy, Mx, My, mx, my, k00, k01, k10, k11, inside, us, h0, ua0, ub0, big, rb,
                  xtol, xtol_len, max_iter):
     """The crossings around a conic parameter ``us`` inside the particle, then D and C.
@@ -1049,6 +1066,7 @@ def _conic_local(A, B, n1, n2, cx, cy, Mx, My, mx, my, a0, a1, disc, circle, tol
         uA = phA
         uB = phB
         uD = phD
+        case, u_end, end = _pick_case(uA, uB, uD, a0, a1, True)
     else:
         # bounding-circle reject: the particle's circle (radius rb) maps inside a circle of rb / b_min
         b_min = abs(det) / big
@@ -1109,7 +1127,7 @@ def _conic_local(A, B, n1, n2, cx, cy, Mx, My, mx, my, a0, a1, disc, circle, tol
                                        max_iter, a0, a1 - a0)
             if not ok:
                 warm[2] = 0.0
-                if inside or _F_local(cx, cy, A, B, n1, n2) >= 0.0:
+                if inside or cx * cx + cy * cy > rb * rb or _F_local(cx, cy, A, B, n1, n2) >= 0.0:
                     return 0, 0.0, 0.0, 0.0, 0.0, 0.0
                 # outside, yet the particle covers the conic's centre: no boundary point of it lies
                 # inside the conic (the support search found none), so the whole conic may lie
@@ -1142,43 +1160,37 @@ def _conic_local(A, B, n1, n2, cx, cy, Mx, My, mx, my, a0, a1, disc, circle, tol
             ua0 = us + _wrap(warm[0] - us)
             ub0 = us + _wrap(warm[1] - us)
         span = a1 - a0
-        for attempt in range(2):
-            st, uA, uB, uD, tD, tC, ex, ey, nfx, nfy = _conic_chord(
-                A, B, n1, n2, cx, cy, Mx, My, mx, my, k00, k01, k10, k11, inside, us, h0, ua0, ub0, big, rb,
-                xtol, xtol_len, max_iter)
+        st, uA, uB, uD, tD, tC, ex, ey, nfx, nfy = _conic_chord(
+            A, B, n1, n2, cx, cy, Mx, My, mx, my, k00, k01, k10, k11, inside, us, h0, ua0, ub0, big, rb,
+            xtol, xtol_len, max_iter)
+        case = 0
+        u_end = 0.0
+        end = 0
+        if st == 1:
+            case, u_end, end = _pick_case(uA, uB, uD, a0, a1, True)
+            if case == 0 and span < _TWO_PI * (1.0 - 1e-12):
+                # the chord around this seed misses the span, but the conic may cut the particle
+                # twice (four crossings: a long seed across a small circle) with the span in the
+                # other piece: a span end or its middle inside the particle is a seed there
+                ue = _span_point_inside(cx, cy, Mx, My, mx, my, A, B, n1, n2, rb, a0, span, uA, uB)
+                if ue == ue:
+                    st, uA, uB, uD, tD, tC, ex, ey, nfx, nfy = _conic_chord(
+                        A, B, n1, n2, cx, cy, Mx, My, mx, my, k00, k01, k10, k11, inside, ue, h0, math.nan,
+                        math.nan, big, rb, xtol, xtol_len, max_iter)
+                    if st == 1:
+                        case, u_end, end = _pick_case(uA, uB, uD, a0, a1, True)
+        if st != 1:
+            warm[2] = 0.0
             if st == -1:
-                warm[2] = 0.0
                 return -1, 0.0, 0.0, 0.0, 0.0, 0.0
             if st == 0:
-                warm[2] = 0.0
                 return 0, 0.0, 0.0, 0.0, 0.0, 0.0  # tangency to round-off: zero overlap
-            if st == 2:
-                # the whole conic stays inside the particle: degenerate fallback, code 2
-                warm[2] = 0.0
-                dd = math.sqrt(cx * cx + cy * cy)
-                if dd == 0.0:
-                    return -1, 0.0, 0.0, 0.0, 0.0, 0.0
-                s_out, ok = _ray_exit(cx, cy, cx / dd, cy / dd, A, B, n1, n2, rb, -1.0, xtol_len, max_iter)
-                return 2, s_out + big, cx / dd, cy / dd, cx, cy
-            if attempt == 1 or span >= _TWO_PI * (1.0 - 1e-12) or _pick_case(uA, uB, uD, a0, a1, True)[0] != 0:
-                break
-            # the chord around this seed misses the span, but the conic may cut the particle twice
-            # (four crossings: a long seed across a small circle) with the span in the other piece:
-            # a span end or its middle inside the particle is a seed there
-            again = False
-            for e in range(3):
-                ue = a0 if e == 0 else (a1 if e == 1 else a0 + 0.5 * span)
-                if _mod2pi(ue - uA) < uB - uA:
-                    continue
-                if _curve_g(_MODE_CONIC, ue, cx, cy, Mx, My, mx, my, A, B, n1, n2)[0] < 0.0:
-                    us = ue
-                    ua0 = math.nan
-                    ub0 = math.nan
-                    again = True
-                    break
-            if not again:
-                break
-    case, u_end, end = _pick_case(uA, uB, uD, a0, a1, True)
+            # st == 2: the whole conic stays inside the particle: degenerate fallback, code 2
+            dd = math.sqrt(cx * cx + cy * cy)
+            if dd == 0.0:
+                return -1, 0.0, 0.0, 0.0, 0.0, 0.0
+            s_out, ok = _ray_exit(cx, cy, cx / dd, cy / dd, A, B, n1, n2, rb, -1.0, xtol_len, max_iter)
+            return 2, s_out + big, cx / dd, cy / dd, cx, cy
     if case == 0:
         warm[2] = 0.0
         return 0, 0.0, 0.0, 0.0, 0.0, 0.0
