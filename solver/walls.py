@@ -59,12 +59,14 @@ Degenerate input, reached only by a seed deep over a curve smaller than itself (
   inside" is checked by `_conic_probe` (a scan of the whole conic) when the march went once round
   without leaving the particle: its doubling steps can jump over a short stretch outside, and a
   phantom code 2 there, a seed-sized overlap with a span lying in the uncovered stretch, was seen
-  in a sample run. When the particle's centre is outside the conic but the particle covers the
-  conic's centre, no boundary point lies inside the conic for the seed search to find; the probe
-  then looks for a conic point inside the particle.
+  in a sample run. When the particle's centre is outside the conic, the seed search looks for a
+  boundary point of the particle inside the conic; if it finds none although the particle covers
+  the conic's centre, the conic may lie wholly inside, and the probe looks for a conic point
+  inside the particle to start from.
 - a particle covering more than half of the conic: ``D`` is the bisector's point on the arc inside
-  the particle, on the far side of the conic centre from the chord, and ``n_f`` is turned to keep
-  ``D`` on its side of ``E`` (`_conic_chord`); continuous as that arc passes a half turn.
+  the particle, on the far side of the conic centre from the chord, and where the first root
+  taken is not on that arc ``n_f`` is turned to keep ``D`` on its side of ``E`` (`_conic_chord`);
+  continuous as that arc passes a half turn.
 
 Algorithms. Segment: support point along ``n_f`` (closed form via `solver.shapes`) gives an exact
 apart test and a point inside the particle on the line; the crossings are the two roots of the convex
@@ -830,11 +832,12 @@ def _march(cx, cy, Mx, My, mx, my, A, B, n1, n2, u_in, sgn, lim, h0, u_first, xt
 
 @njit(cache=CACHE, fastmath=FASTMATH)
 def _conic_probe(want_out, cx, cy, Mx, My, mx, my, A, B, n1, n2, u0, width, max_iter):
-    """A conic parameter in ``[u0, u0 + width]`` outside (``want_out``) or inside the particle.
+    """A conic parameter outside (``want_out``) or inside the particle, near ``[u0, u0 + width]``.
 
-    Scans ``WALL_PROBE`` evenly spaced parameters and stops at the first that qualifies; failing
-    that, golden-section search for the extreme of F (largest when ``want_out``, else smallest)
-    within a step of the best sample. Used only where the cheap paths have nothing to go on: the
+    Scans ``WALL_PROBE`` evenly spaced parameters over that range (ends included: for a whole turn
+    the last repeats the first) and stops at the first that qualifies; failing that,
+    golden-section search for the extreme of F (largest when ``want_out``, else smallest) within
+    a step of the best sample (so up to a step beyond the range). Used only where the cheap paths have nothing to go on: the
     march went once round the conic without leaving the particle (a short stretch outside could lie
     between two of its doubling steps), and a particle that covers the conic's centre without any
     boundary point inside the conic. Returns ``(found, u)``.
@@ -896,13 +899,14 @@ def _span_point_inside(cx, cy, Mx, My, mx, my, A, B, n1, n2, rb, a0, span, uA, u
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
-def _conic_chord(A, B, n1, n2, cx, cy, Mx, My, mx, my, k00, k01, k10, k11, inside, us, h0, ua0, ub0, big, rb,
+def _conic_chord(A, B, n1, n2, cx, cy, Mx, My, mx, my, k00, k01, k10, k11, inside, us, h0, ua0, ub0, rb,
                  xtol, xtol_len, max_iter):
     """The crossings around a conic parameter ``us`` inside the particle, then D and C.
 
     ``ua0``, ``ub0``: warm-start trials for the crossings (NaN for none). Returns
     ``(status, uA, uB, uD, tD, tC, ex, ey, nfx, nfy)``: status 1 found, 2 the whole conic is
-    inside the particle (no crossing anywhere: checked by `_conic_probe`, not only by the march),
+    inside the particle (no crossing anywhere: checked by `_conic_probe`, not only by the march;
+    or outside it only to rounding),
     0 a zero-length chord (tangency to round-off), -1 a root solve failed.
 
     ``D`` is the conic's point on the bisector that lies on the arc inside the particle, and
@@ -928,8 +932,10 @@ def _conic_chord(A, B, n1, n2, cx, cy, Mx, My, mx, my, k00, k01, k10, k11, insid
         u_out = us + _mod2pi(u_out - us)
         uA, sa = _march(cx, cy, Mx, My, mx, my, A, B, n1, n2, us, -1.0, u_out - _TWO_PI, h0, nan, xtol, max_iter)
         uB, sb = _march(cx, cy, Mx, My, mx, my, A, B, n1, n2, us, 1.0, u_out, h0, nan, xtol, max_iter)
-        if sa != 1 or sb != 1:
+        if sa < 0 or sb < 0:
             return -1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        if sa == 0 or sb == 0:  # the probe's point was outside by rounding only: a grazing contact
+            return 2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     ax_, ay_ = cx + Mx * math.cos(uA) + mx * math.sin(uA), cy + My * math.cos(uA) + my * math.sin(uA)
     bx_, by_ = cx + Mx * math.cos(uB) + mx * math.sin(uB), cy + My * math.cos(uB) + my * math.sin(uB)
     ex = 0.5 * (ax_ + bx_)
@@ -1161,7 +1167,7 @@ def _conic_local(A, B, n1, n2, cx, cy, Mx, My, mx, my, a0, a1, disc, circle, tol
             ub0 = us + _wrap(warm[1] - us)
         span = a1 - a0
         st, uA, uB, uD, tD, tC, ex, ey, nfx, nfy = _conic_chord(
-            A, B, n1, n2, cx, cy, Mx, My, mx, my, k00, k01, k10, k11, inside, us, h0, ua0, ub0, big, rb,
+            A, B, n1, n2, cx, cy, Mx, My, mx, my, k00, k01, k10, k11, inside, us, h0, ua0, ub0, rb,
             xtol, xtol_len, max_iter)
         case = 0
         u_end = 0.0
@@ -1174,10 +1180,11 @@ def _conic_local(A, B, n1, n2, cx, cy, Mx, My, mx, my, a0, a1, disc, circle, tol
                 # other piece: a span end or its middle inside the particle is a seed there
                 ue = _span_point_inside(cx, cy, Mx, My, mx, my, A, B, n1, n2, rb, a0, span, uA, uB)
                 if ue == ue:
-                    st, uA, uB, uD, tD, tC, ex, ey, nfx, nfy = _conic_chord(
+                    st2, uA2, uB2, uD2, tD2, tC2, ex2, ey2, nfx2, nfy2 = _conic_chord(
                         A, B, n1, n2, cx, cy, Mx, My, mx, my, k00, k01, k10, k11, inside, ue, h0, math.nan,
-                        math.nan, big, rb, xtol, xtol_len, max_iter)
-                    if st == 1:
+                        math.nan, rb, xtol, xtol_len, max_iter)
+                    if st2 == 1:  # else the first chord's answer (apart) stands: it has crossings
+                        uA, uB, uD, tD, tC, ex, ey, nfx, nfy = uA2, uB2, uD2, tD2, tC2, ex2, ey2, nfx2, nfy2
                         case, u_end, end = _pick_case(uA, uB, uD, a0, a1, True)
         if st != 1:
             warm[2] = 0.0

@@ -937,3 +937,35 @@ def test_small_curves_inside_or_across_a_seed_are_decided_like_the_dense_polygon
             assert inside_all, where
         whole += inside_all
     assert min(decided.values()) >= 30 and whole >= 15, (decided, whole)
+
+
+def test_small_circles_deep_in_a_disc_match_the_analytic_disc_path():
+    """The general arc path against the disc's closed form (the same disc given as a 1 + 1e-12
+    ellipse goes the general way) where a small circle lies deep in the disc: more than half of it
+    covered, from the inside or the outside of the circle, whole circles and short spans, the
+    circle wholly inside (code 2). Contact code, overlap and normal must agree: this holds the
+    far-side D and the turned normal of a particle covering more than half of the curve, which a
+    decision test alone would not (its first version had the right decisions and the old D)."""
+    rng = np.random.default_rng(21)
+    A = 2e-3
+    flipped = 0
+    for k in range(300):
+        R = [0.8e-3, 1.5e-3, 3e-3][k % 3]
+        span = [2 * math.pi, 1.0, 0.2][(k // 3) % 3]
+        a0 = rng.uniform(0, 2 * np.pi)
+        phi = a0 + rng.uniform(0, 1) * span
+        r = R + rng.uniform(-1.2, 1.2) * A
+        pose = (r * math.cos(phi), r * math.sin(phi), rng.uniform(0, 2 * np.pi))
+        params = np.array([0.0, 0.0, R, a0, a0 + span, 0.0, 0.0, 0.0])
+        exact = _wall_contact(*pose, A, A, 2.0, 2.0, WALL_ARC, params, 1e-10, 50, np.zeros(4))
+        general = _wall_contact(*pose, A, A * (1 + 1e-12), 2.0, 2.0, WALL_ARC, params, 1e-10, 50, np.zeros(4))
+        where = (k, R, span, pose)
+        assert general[0] == exact[0], (where, exact, general)
+        assert general[1] == pytest.approx(exact[1], rel=1e-7, abs=1e-9 * A), (where, exact, general)
+        if exact[1] > 0.0:
+            assert np.allclose(general[2:4], exact[2:4], atol=1e-5), (where, exact, general)
+            # more than half of the circle inside the disc, not all of it: the far-side D
+            t = np.linspace(0, 2 * np.pi, 721)[:-1]
+            covered = np.mean(np.hypot(R * np.cos(t) - pose[0], R * np.sin(t) - pose[1]) < A)
+            flipped += 0.5 < covered < 1.0
+    assert flipped >= 20, flipped
