@@ -180,7 +180,7 @@ def _speed_warnings(scene: Scene, label: str, prims_by_part: dict, part_center, 
                 out.append(f"{label}: parts.{pname}.motion: its walls move at up to {w * r:.3g} m/s "
                            f"({w * 60.0 / (2.0 * math.pi):.4g} r/min at {r * 1e3:.4g} mm from the "
                            f"centre); a seed meter's walls move well under {WALL_SPEED_MAX:g} m/s: check the "
-                           f"speed (rpm is revolutions per minute)")
+                           f"speed (rpm is revolutions per minute) and the centre")
         elif kind == "translate":
             v = float(np.hypot(part_vel[p, :, 0], part_vel[p, :, 1]).max())
             if v > WALL_SPEED_MAX:
@@ -234,7 +234,7 @@ def _walls(scene: Scene, mat_index: dict):
                 if key in seen:  # drawn twice: two walls in one place push with twice the stiffness
                     first, first_layer = seen[key]
                     pair = (pname, lname, prim.source.handle, prim.source.entity, first.source.handle,
-                            first_layer)
+                            first_layer, first.source.entity)
                     duplicates[pair] = duplicates.get(pair, 0) + 1
                     continue
                 seen[key] = (prim, lname)
@@ -264,10 +264,12 @@ def _walls(scene: Scene, mat_index: dict):
             part.append(p)
             mat.append(mat_index[pspec.material])
     told = []
-    for (pname, lname, handle, entity, first, first_layer), n in duplicates.items():
+    for (pname, lname, handle, entity, first, first_layer, first_entity), n in duplicates.items():
         where = "" if first_layer == lname else f" on layer {first_layer}"
+        same = (f"the same {entity} as handle {first}" if entity == first_entity else
+                f"the same curve as handle {first} ({first_entity})")  # a CIRCLE as an ELLIPSE
         what = (f"draws {n} piece{'s' if n > 1 else ''} of itself twice" if first == handle else
-                f"draws the same {entity} as handle {first}{where}"
+                f"draws {same}{where}"
                 + (f" ({n} pieces)" if n > 1 else ""))
         told.append(f"{scene.label}: parts.{pname}: layer {lname} handle {handle} {what}; the copy is "
                     f"left out (a wall drawn twice would push seeds with twice its stiffness)")

@@ -584,6 +584,7 @@ def test_a_part_on_a_frozen_layer_is_named(tmp_path):
 @pytest.mark.parametrize("motion, says", [
     ("rpm = 3000.0", "its walls move at up to"),
     ("table = [[0.0, 0.0], [0.5, 30.0], [1.0, 2500.0]]", "its walls move at up to"),
+    ('velocity = [7.0, 0.0]', "it moves at up to 7 m/s"),  # a belt or slide typed in mm/ms
 ])
 def test_a_wheel_speed_a_seed_meter_never_runs_is_named(tmp_path, motion, says):
     """3000 rpm typed for 30 ran without a word, seeds flung off or through the cells. The rim
@@ -592,9 +593,13 @@ def test_a_wheel_speed_a_seed_meter_never_runs_is_named(tmp_path, motion, says):
     _, ok = compiled(tmp_path)
     assert not [w for w in ok.warnings if "walls move" in w]
     (tmp_path / "fast").mkdir()
-    model, info = compiled(tmp_path / "fast", edit(BASE, "rpm = 30.0", motion))
-    told = [w for w in info.warnings if "walls move" in w]
+    text = (edit(BASE, 'kind = "rotate", center = "auto", rpm = 30.0', f'kind = "translate", {motion}')
+            if "velocity" in motion else edit(BASE, "rpm = 30.0", motion))
+    model, info = compiled(tmp_path / "fast", text)
+    told = [w for w in info.warnings if "walls move" in w or "it moves at" in w]
     assert len(told) == 1 and f": parts.wheel.motion: {says}" in told[0], told
+    if "velocity" in motion:
+        return
     rpm = 3000.0 if "3000" in motion else 2500.0
     kind, par = _walls_on(model, "wheel")
     c = model.part_center[0]
