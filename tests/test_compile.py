@@ -489,6 +489,17 @@ def test_a_circle_drawn_again_as_an_ellipse_of_ratio_one_is_one_wall(tmp_path):
     told = [w for w in info.warnings if "runs over" in w]
     assert len(told) == 1 and f"handle {again.dxf.handle} (ELLIPSE) runs over handle {circle.dxf.handle}" in told[0]
     assert f"along {2 * math.pi * r:.4g} mm" in told[0]
+    # its major axis along +x: the same arc exactly, so the exact-copy check names it
+    (tmp_path / "copy").mkdir()
+    path = make_scene(tmp_path / "copy")
+    doc = ezdxf.readfile(tmp_path / "copy" / "meter.dxf")
+    msp = doc.modelspace()
+    circle = msp.add_circle((cx, cy), r, dxfattribs={"layer": "HOPPER"})
+    again = msp.add_ellipse((cx, cy), major_axis=(r, 0.0), ratio=1.0, dxfattribs={"layer": "HOPPER"})
+    doc.saveas(tmp_path / "copy" / "meter.dxf")
+    _, info = compile_scene(load_scene(path))
+    assert any(f"handle {again.dxf.handle} draws the same curve as handle {circle.dxf.handle} (CIRCLE); "
+               "the copy is left out" in w for w in info.warnings), info.warnings
 
 
 def test_a_drawing_read_in_the_wrong_unit_is_named(tmp_path):
