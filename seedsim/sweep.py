@@ -470,6 +470,26 @@ def _init_worker() -> None:
     _LOCAL_WORKER["pool"] = True
 
 
+def _sigint_raises():
+    """Make Ctrl-C raise KeyboardInterrupt in this (main) process, whatever it inherited: a shell
+    starts background jobs with SIGINT ignored, and Python then installs no handler, so the sweep
+    ran on to the end while its workers (which set their own handler) stopped. Returns the old
+    handler for `_restore_sigint` (None off the main thread, where nothing is changed)."""
+    import signal
+
+    try:
+        return signal.signal(signal.SIGINT, signal.default_int_handler)
+    except ValueError:  # not the main thread
+        return None
+
+
+def _restore_sigint(old) -> None:
+    import signal
+
+    if old is not None:
+        signal.signal(signal.SIGINT, old)
+
+
 def _write_results(sweep_dir: Path, variants, results: list) -> None:
     """sweep_results.json: the variants' results in the sweep file's order (sorted in place)."""
     order = {v.name: i for i, v in enumerate(variants)}
@@ -538,6 +558,7 @@ def run_sweep(sweep_file, *, out=None, workers=None, scheduler=None, max_steps=N
         pool = ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"),
                                    initializer=_init_worker)
         futs = []
+        old_sigint = _sigint_raises()
         try:
             futs = [pool.submit(run_variant, str(base), v, d, max_steps, report) for v, d in jobs]
             for fut in as_completed(futs):
@@ -545,6 +566,10 @@ def run_sweep(sweep_file, *, out=None, workers=None, scheduler=None, max_steps=N
         except KeyboardInterrupt:
             # Ctrl-C: no queued variant starts; the running ones stop as "interrupted" (the terminal
             # sends them the same SIGINT) or finish, and what is known is kept
+            if not quiet:
+                print("\nseedsim: stopping the sweep: no queued variant starts, the running ones stop at "
+                      "their next chunk of steps (after compiling, on a first run); Ctrl-C again stops "
+                      "at once", file=sys.stderr, flush=True)
             try:
                 pool.shutdown(wait=True, cancel_futures=True)
             except KeyboardInterrupt:  # a second Ctrl-C: stop waiting for the workers
@@ -564,6 +589,8 @@ def run_sweep(sweep_file, *, out=None, workers=None, scheduler=None, max_steps=N
                       f"command again to resume the interrupted ones and run the rest", file=sys.stderr,
                       flush=True)
             raise
+        finally:
+            _restore_sigint(old_sigint)
         pool.shutdown(wait=True)
     _write_results(sweep_dir, variants, results)
     comparison = None

@@ -283,20 +283,31 @@ def test_ctrl_c_stops_a_sweep_without_starting_the_queued_variants(tmp_path):
     """Ctrl-C (SIGINT to the process group, as a terminal sends it) used to let the queued variants
     start and run to the end, and the sweep then exited with nothing said. Now the running variant
     stops as interrupted, the queued one never starts, sweep_results.json keeps what is known, the
-    sweep says how to go on, and rerunning the command resumes."""
+    sweep says how to go on, and rerunning the command resumes.
+
+    The sweep starts with SIGINT ignored, as a shell starts a background job (and CI runs its
+    tests): Python then installs no Ctrl-C handler, and the sweep ran on to the end (exit 1, no
+    word) while its workers, which set their own, stopped. Its kernels are compiled first (a run
+    of a few steps), so that the wait measures the stop, not an empty Numba cache."""
     import os
     import signal
     import subprocess
     import sys
     import time
 
-    tiny_scene(tmp_path, duration=0.4)
+    scene = tiny_scene(tmp_path, duration=0.4)
+    assert seedsim("run", scene, "-o", tmp_path / "warm", "-q", "--no-report", "--max-steps", 5).returncode == 0
     sw = tmp_path / "three.sweep.toml"
     sw.write_text('[sweep]\nbase = "tiny.toml"\n[sweep.grid]\n"parts.wheel.motion.rpm" = [20.0, 30.0, 40.0]\n')
     out = tmp_path / "sw"
+
+    def as_a_background_job():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
     proc = subprocess.Popen([sys.executable, "-m", "seedsim.cli", "sweep", str(sw), "-o", str(out), "-j", "1",
                              "--no-report"], cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, start_new_session=True, env=dict(os.environ, MPLBACKEND="Agg"))
+                            text=True, start_new_session=True, env=dict(os.environ, MPLBACKEND="Agg"),
+                            preexec_fn=as_a_background_job)
     deadline = time.time() + 300
     while time.time() < deadline and not (out / "sweep.json").exists():
         time.sleep(0.05)
