@@ -50,7 +50,10 @@ the overlap twice; the engine's joint rule (below) keeps one. One contact per (p
 curve cuts the particle in four points (a long or flat seed across a tight curve, e.g. a 4 x 1 mm
 n = 10 seed in a cell of radius < ~8 mm), the region around the seed point found first is used,
 unless its chord misses the span while an end or the middle of the span is inside the particle:
-then the region around that point (the force then jumps where the region used changes).
+then the region around that point (the force then jumps where the region used changes). A chord
+over more than WALL_MERGE_CHECK of the curve has D checked inside the particle: the march's
+doubling steps can jump a short stretch outside between two such regions and join them, and a D
+outside is both the sign and a point to march toward again.
 Degenerate input, reached only by a seed deep over a curve smaller than itself (a fillet):
 
 - a circle or ellipse lying wholly inside the particle (no crossing at all) gives code 2 with
@@ -154,12 +157,15 @@ from solver.model import WALL_ARC, WALL_ELLIPSE_ARC, WALL_SEGMENT
 from solver.shapes import _F_local, _dir_derivs_inv, _grad_local, _support_local, check_shapes
 
 __all__ = ["wall_contact_batch", "wall_bbox", "wall_endpoints", "wall_tangents", "wall_joints",
-           "joint_kind", "WALL_MARCH_MAX", "WALL_SCAN", "WALL_SCAN_CONE", "WALL_PROBE", "JOINT_TOL",
+           "joint_kind", "WALL_MARCH_MAX", "WALL_MERGE_CHECK", "WALL_SCAN", "WALL_SCAN_CONE", "WALL_PROBE", "JOINT_TOL",
            "SMOOTH_JOINT_DEG", "JOINT_MAX", "JointError", "JOINT_SMOOTH", "JOINT_WEDGE_SELF",
            "JOINT_WEDGE_OTHER", "JOINT_CONCAVE", "JOINT_CONVEX", "JOINT_SMOOTH_KIND"]
 
 #: Bound on the marching steps that bracket a crossing along an arc (step doubles each time).
 WALL_MARCH_MAX = 64
+#: A chord spanning more than this [rad of the conic parameter] has D checked inside the particle
+#: (`_conic_chord`): on a drum or a wheel chords span far less
+WALL_MERGE_CHECK = math.pi / 4.0
 #: Directions scanned over the whole circle (a conic centre covered by the particle) before Brent.
 WALL_SCAN = 24
 #: Directions scanned over the particle's cone as seen from the conic centre before Brent.
@@ -899,6 +905,48 @@ def _span_point_inside(cx, cy, Mx, My, mx, my, A, B, n1, n2, rb, a0, span, uA, u
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
+def _chord_d(cx, cy, Mx, My, mx, my, k00, k01, k10, k11, inside, uA, uB):
+    """E, n_f and D of the chord between the conic parameters uA < uB (`_conic_chord`).
+    Returns ``(ok, ex, ey, nfx, nfy, tD, uD)``; not ok for a zero-length chord."""
+    ax_, ay_ = cx + Mx * math.cos(uA) + mx * math.sin(uA), cy + My * math.cos(uA) + my * math.sin(uA)
+    bx_, by_ = cx + Mx * math.cos(uB) + mx * math.sin(uB), cy + My * math.cos(uB) + my * math.sin(uB)
+    ex = 0.5 * (ax_ + bx_)
+    ey = 0.5 * (ay_ + by_)
+    chx = bx_ - ax_
+    chy = by_ - ay_
+    lch = math.sqrt(chx * chx + chy * chy)
+    if lch <= 0.0:
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    nfx = chy / lch
+    nfy = -chx / lch
+    if inside:
+        if nfx * (ex - cx) + nfy * (ey - cy) < 0.0:
+            nfx, nfy = -nfx, -nfy
+    elif nfx * ex + nfy * ey < 0.0:
+        nfx, nfy = -nfx, -nfy
+    # D: the bisector E + t n_f meets the conic: |q(t)| = 1 in mapped space (E is inside the conic)
+    qex = k00 * (ex - cx) + k01 * (ey - cy)
+    qey = k10 * (ex - cx) + k11 * (ey - cy)
+    qnx = k00 * nfx + k01 * nfy
+    qny = k10 * nfx + k11 * nfy
+    qa = qnx * qnx + qny * qny
+    qb = qex * qnx + qey * qny
+    qc = qex * qex + qey * qey - 1.0
+    sq = math.sqrt(max(qb * qb - qa * qc, 0.0))
+    tD = (-qb + sq) / qa if inside else (-qb - sq) / qa
+    rD = _mod2pi(math.atan2(qey + tD * qny, qex + tD * qnx) - uA)
+    if rD >= uB - uA:
+        # that root lies off the arc inside the particle (it covers more than half the conic):
+        # D is the other root, and n_f turns round so that D keeps its side of E
+        tD = (-qb - sq) / qa if inside else (-qb + sq) / qa
+        rD = _mod2pi(math.atan2(qey + tD * qny, qex + tD * qnx) - uA)
+        nfx, nfy = -nfx, -nfy
+        tD = -tD
+    uD = uA + rD
+    return True, ex, ey, nfx, nfy, tD, uD
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
 def _conic_chord(A, B, n1, n2, cx, cy, Mx, My, mx, my, k00, k01, k10, k11, inside, us, h0, ua0, ub0, rb,
                  xtol, xtol_len, max_iter):
     """The crossings around a conic parameter ``us`` inside the particle, then D and C.
@@ -936,41 +984,26 @@ def _conic_chord(A, B, n1, n2, cx, cy, Mx, My, mx, my, k00, k01, k10, k11, insid
             return -1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
         if sa == 0 or sb == 0:  # the probe's point was outside by rounding only: a grazing contact
             return 2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    ax_, ay_ = cx + Mx * math.cos(uA) + mx * math.sin(uA), cy + My * math.cos(uA) + my * math.sin(uA)
-    bx_, by_ = cx + Mx * math.cos(uB) + mx * math.sin(uB), cy + My * math.cos(uB) + my * math.sin(uB)
-    ex = 0.5 * (ax_ + bx_)
-    ey = 0.5 * (ay_ + by_)
-    chx = bx_ - ax_
-    chy = by_ - ay_
-    lch = math.sqrt(chx * chx + chy * chy)
-    if lch <= 0.0:
+    ok, ex, ey, nfx, nfy, tD, uD = _chord_d(cx, cy, Mx, My, mx, my, k00, k01, k10, k11, inside, uA, uB)
+    if not ok:
         return 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    nfx = chy / lch
-    nfy = -chx / lch
-    if inside:
-        if nfx * (ex - cx) + nfy * (ey - cy) < 0.0:
-            nfx, nfy = -nfx, -nfy
-    elif nfx * ex + nfy * ey < 0.0:
-        nfx, nfy = -nfx, -nfy
-    # D: the bisector E + t n_f meets the conic: |q(t)| = 1 in mapped space (E is inside the conic)
-    qex = k00 * (ex - cx) + k01 * (ey - cy)
-    qey = k10 * (ex - cx) + k11 * (ey - cy)
-    qnx = k00 * nfx + k01 * nfy
-    qny = k10 * nfx + k11 * nfy
-    qa = qnx * qnx + qny * qny
-    qb = qex * qnx + qey * qny
-    qc = qex * qex + qey * qey - 1.0
-    sq = math.sqrt(max(qb * qb - qa * qc, 0.0))
-    tD = (-qb + sq) / qa if inside else (-qb - sq) / qa
-    rD = _mod2pi(math.atan2(qey + tD * qny, qex + tD * qnx) - uA)
-    if rD >= uB - uA:
-        # that root lies off the arc inside the particle (it covers more than half the conic):
-        # D is the other root, and n_f turns round so that D keeps its side of E
-        tD = (-qb - sq) / qa if inside else (-qb + sq) / qa
-        rD = _mod2pi(math.atan2(qey + tD * qny, qex + tD * qnx) - uA)
-        nfx, nfy = -nfx, -nfy
-        tD = -tD
-    uD = uA + rD
+    if uB - uA > WALL_MERGE_CHECK:
+        # a chord over a large part of a small curve: the march may have jumped a short stretch
+        # outside the particle between two inside regions (four crossings) and joined them. D
+        # outside the particle shows it, and is itself a point outside: march again from the
+        # seed point toward it, with it as the limit, and take that side's crossing
+        c = math.cos(uD)
+        sn = math.sin(uD)
+        if _F_local(cx + Mx * c + mx * sn, cy + My * c + my * sn, A, B, n1, n2) >= 0.0:
+            if uD < us:
+                uA, sa = _march(cx, cy, Mx, My, mx, my, A, B, n1, n2, us, -1.0, uD, h0, nan, xtol, max_iter)
+            else:
+                uB, sa = _march(cx, cy, Mx, My, mx, my, A, B, n1, n2, us, 1.0, uD, h0, nan, xtol, max_iter)
+            if sa != 1:
+                return -1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+            ok, ex, ey, nfx, nfy, tD, uD = _chord_d(cx, cy, Mx, My, mx, my, k00, k01, k10, k11, inside, uA, uB)
+            if not ok:
+                return 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     tC, okc = _ray_exit(ex, ey, nfx, nfy, A, B, n1, n2, rb, -1.0, xtol_len, max_iter)
     if not okc:
         return -1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0

@@ -969,3 +969,36 @@ def test_small_circles_deep_in_a_disc_match_the_analytic_disc_path():
             covered = np.mean(np.hypot(R * np.cos(t) - pose[0], R * np.sin(t) - pose[1]) < A)
             flipped += 0.5 < covered < 1.0
     assert flipped >= 20, flipped
+
+
+@pytest.mark.parametrize("kind, shape, pose, params", [
+    (WALL_ARC, (4e-3, 1e-3, 10.0, 10.0), (-0.0007877348449606945, -0.0018184691957673672, 2.774150390032923),
+     (0.0, 0.0, 0.003, 4.138751245155677, 5.138751245155677, 0.0, 0.0, 0.0)),
+    (WALL_ELLIPSE_ARC, (2.5e-3, 1.8e-3, 4.0, 4.0), (-0.00023236688964007807, -0.00036948313955594133, 4.39196635289592),
+     (0.0, 0.0, -0.0012701417781839734, -0.0027178557473331168, 0.6333529479796779, 4.716529200303031,
+      10.999714507482617, 0.0)),
+    (WALL_ELLIPSE_ARC, (3e-3, 1.5e-3, 3.0, 6.0), (0.00011713646222684179, -3.4843523688574607e-05, 4.741173696530748),
+     (0.0, 0.0, 0.000353427270918882, -0.002979108786897657, 0.832668531401191, 3.1451196094854605,
+      9.428304916665047, 0.0)),
+], ids=["blocky-on-circle", "n4-on-ellipse", "mixed-on-ellipse"])
+def test_a_short_stretch_outside_between_two_regions_is_not_jumped(kind, shape, pose, params):
+    """A small curve cut four times by a seed lying across it: the march's doubling steps jumped the
+    short stretch outside the seed between the two inside pieces, the chord joined them, and D fell
+    in that stretch, outside the seed: no overlap, reported apart although the span lies inside the
+    seed (configurations from a random search). D outside is now the sign; the march is redone
+    toward it. Reference: the dense polygon (a span point 1e-3 of the size inside the seed); the
+    contact point must lie in the seed."""
+    code, ov, nx, ny, px, py = _wall_contact(*pose, *shape, kind, np.array(params), 1e-10, 50, np.zeros(4))
+    size = max(shape[:2])
+    poly = _polygon(shape, pose)
+    if kind == WALL_ARC:
+        u = np.linspace(params[3], params[4], 4001)
+        pts = np.column_stack([params[2] * np.cos(u), params[2] * np.sin(u)])
+    else:
+        u = np.linspace(params[5], params[6], 4001)
+        M = np.array(params[2:4])
+        m = params[4] * np.array([-M[1], M[0]])
+        pts = np.outer(np.cos(u), M) + np.outer(np.sin(u), m)
+    assert shapely.contains_xy(poly.buffer(-1e-3 * size), pts[:, 0], pts[:, 1]).any()
+    assert code == 1 and 0.0 < ov < size
+    assert shapely.contains_xy(poly, px, py)  # the contact point lies in the overlap
