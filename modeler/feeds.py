@@ -109,12 +109,17 @@ def hex_sites(poly: Polygon, pitch: float, rng: np.random.Generator) -> np.ndarr
     return np.concatenate(pts) if pts else np.zeros((0, 2))
 
 
+def _largest_radius(feed, kinds, radius_fn) -> float:
+    """Bounding radius [m] of the largest seed the feed's kinds and their size ranges allow."""
+    return max(float(radius_fn(kinds[name].shape[None, :])[0]) * kinds[name].size_range[1]
+               for name in feed.seeds)
+
+
 def _check_site_count(poly, feed, kinds, radius_fn, drawing, label, where, rname):
     """Refuse a region whose lattice would have more than ``MAX_SITES`` sites before building it: a
     drawing read in too large a unit (mm as metres) made a 100 m hopper, and the lattice of it
     took minutes and gigabytes before any message."""
-    r_max = max(float(radius_fn(kinds[name].shape[None, :])[0]) * kinds[name].size_range[1]
-                for name in feed.seeds)
+    r_max = _largest_radius(feed, kinds, radius_fn)
     pitch = 2.0 * r_max * (1.0 + 2.0 * GAP)
     xmin, ymin, xmax, ymax = poly.bounds
     n = ((xmax - xmin) / pitch + 3.0) * ((ymax - ymin) / (pitch * math.sqrt(3.0) / 2.0) + 3.0)
@@ -221,8 +226,7 @@ def place_feeds(feeds, kinds: dict, kind_index: dict, drawing, walls: list, seed
         radius = np.asarray(radius_fn(shape), dtype=float) * (1.0 + 1e-9)
         # the largest radius the size distribution allows (not the largest drawn), so the
         # capacity is a property of the region and the seed kinds, not of the count
-        r_max = max(float(radius_fn(kinds[name].shape[None, :])[0]) * kinds[name].size_range[1]
-                    for name in feed.seeds) * (1.0 + 1e-9)
+        r_max = _largest_radius(feed, kinds, radius_fn) * (1.0 + 1e-9)
         r_max = max(r_max, float(radius.max()))
         pitch = 2.0 * r_max * (1.0 + 2.0 * GAP)
         sites = hex_sites(poly, pitch, rng_sites)
