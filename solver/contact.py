@@ -142,6 +142,7 @@ import numpy as np
 from numba import njit
 
 from solver._jit import CACHE, FASTMATH
+from solver.ellipse_pair import _ellipse_crossings
 from solver.fastpow import _fast_exp, _sincos
 from solver.shapes import (
     _aabb_half,
@@ -1510,10 +1511,20 @@ def _intersection_cold(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj,
     if swap:
         xw, yw, cw, sw, Aw, Bw, n1w, n2w = xj, yj, cj, sj, Aj, Bj, n1j, n2j
         xo, yo, co, so, Ao, Bo, n1o, n2o = xi, yi, ci, si, Ai, Bi, n1i, n2i
+    sg = -1.0 if swap else 1.0
+    if n1i == 2.0 and n2i == 2.0 and n1j == 2.0 and n2j == 2.0:
+        # discs and ellipses: the crossings as the roots of one quartic (``solver.ellipse_pair``)
+        ok, ax, ay, bx, by = _ellipse_crossings(xi, yi, ci, si, Ai, Bi, xj, yj, cj, sj, Aj, Bj, tol)
+        if ok:
+            res = _chord_finish_s(ax, ay, bx, by, 0.0, 0.0, 0.0, 0.0, False, True, xi, yi, ci, si, Ai, Bi,
+                                  2.0, 2.0, xj, yj, cj, sj, Aj, Bj, 2.0, 2.0, tol, max_iter)
+            if res[0] == 1:
+                warm[2] = float(int(warm[2]) & W_MTD)  # no chart parameters (W_TAU) from this solve
+                _store_chord(warm, ax, ay, bx, by, res[6], res[1] - res[6], xi, yi, ci, si, False)
+                return 1, res[1], res[2], res[3], res[4], res[5]
     r = _intersection_core(xw, yw, cw, sw, Aw, Bw, n1w, n2w, xo, yo, co, so, Ao, Bo, n1o, n2o, tol, max_iter,
                            math.nan)
     code = r[0]
-    sg = -1.0 if swap else 1.0
     if code == 0 and r[13] * r[13] + r[14] * r[14] > 0.0:
         _store_axis(warm, sg * r[13], sg * r[14])
     elif code == 1:
