@@ -25,8 +25,12 @@ Methods (``METHODS``, ids in ``METHOD_IDS``):
   when j's boundary is cheaper to walk than i's (``_walk_rank``: disc/ellipse < integer or
   half-integer n1 == n2 < any other; ties keep i), the cold solve is that of (j, i), mapped back
   (same overlap and point bit for bit, normal negated; warm data stored in (i, j) terms, below), so
-  an n = 3 seed against an ellipse costs what the ellipse against the n = 3 seed costs. The MTD
-  fallback and its chord retry walk i as given. Seed: i's support point towards c_j (the unit
+  an n = 3 seed against an ellipse costs what the ellipse against the n = 3 seed costs. **A disc or
+  ellipse walked** is walked by its rational half-angle parameter instead (``solver.ellipse_pair``:
+  against a disc or ellipse the crossings are the roots of a quartic, against any other shape of
+  F_j with one ``pow`` per axis; a pair just apart is settled there when the axis it offers, j's
+  normal where F_j is least on i, separates them by support values); what it does not settle goes on
+  as below. The MTD fallback and its chord retry walk i as given. Seed: i's support point towards c_j (the unit
   centre line, no trigonometry), after a separating-axis test
   along the centre line (``h_i(u) + h_j(-u) < |c_j - c_i|``: apart, two support evaluations; the
   exact h_j only when h_i plus a lower bound of h_j, ``_support_lower`` (an inscribed octagon or
@@ -1512,16 +1516,26 @@ def _intersection_cold(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj,
         xw, yw, cw, sw, Aw, Bw, n1w, n2w = xj, yj, cj, sj, Aj, Bj, n1j, n2j
         xo, yo, co, so, Ao, Bo, n1o, n2o = xi, yi, ci, si, Ai, Bi, n1i, n2i
     sg = -1.0 if swap else 1.0
-    if n1i == 2.0 and n2i == 2.0 and n1j == 2.0 and n2j == 2.0:
-        # discs and ellipses: the crossings as the roots of one quartic (``solver.ellipse_pair``)
-        ok, ax, ay, bx, by = _ellipse_crossings(xi, yi, ci, si, Ai, Bi, xj, yj, cj, sj, Aj, Bj, tol)
-        if ok:
-            res = _chord_finish_s(ax, ay, bx, by, 0.0, 0.0, 0.0, 0.0, False, True, xi, yi, ci, si, Ai, Bi,
-                                  2.0, 2.0, xj, yj, cj, sj, Aj, Bj, 2.0, 2.0, tol, max_iter)
+    if n1w == 2.0 and n2w == 2.0:
+        # a disc or ellipse walked: the crossings by its rational parameter (``solver.ellipse_pair``)
+        st, ax, ay, bx, by = _ellipse_crossings(xw, yw, cw, sw, Aw, Bw, xo, yo, co, so, Ao, Bo, n1o, n2o, tol)
+        if st == 0:
+            # no point of w inside o: apart if the axis offered separates them by support values
+            hw = _support_local(Aw, Bw, 2.0, 2.0, cw * ax + sw * ay, -sw * ax + cw * ay)[2]
+            ho = _support_local(Ao, Bo, n1o, n2o, -(co * ax + so * ay), -(-so * ax + co * ay))[2]
+            if (xo - xw) * ax + (yo - yw) * ay - (hw + ho) > 0.0:
+                _store_axis(warm, sg * ax, sg * ay)
+                return 0, 0.0, 0.0, 0.0, 0.0, 0.0
+        elif st == 1:
+            res = _chord_finish_s(ax, ay, bx, by, 0.0, 0.0, 0.0, 0.0, False, True, xw, yw, cw, sw, Aw, Bw,
+                                  2.0, 2.0, xo, yo, co, so, Ao, Bo, n1o, n2o, tol, max_iter)
             if res[0] == 1:
                 warm[2] = float(int(warm[2]) & W_MTD)  # no chart parameters (W_TAU) from this solve
-                _store_chord(warm, ax, ay, bx, by, res[6], res[1] - res[6], xi, yi, ci, si, False)
-                return 1, res[1], res[2], res[3], res[4], res[5]
+                if swap:
+                    _store_chord(warm, bx, by, ax, ay, res[1] - res[6], res[6], xi, yi, ci, si, False)
+                else:
+                    _store_chord(warm, ax, ay, bx, by, res[6], res[1] - res[6], xi, yi, ci, si, False)
+                return 1, res[1], sg * res[2], sg * res[3], res[4], res[5]
     r = _intersection_core(xw, yw, cw, sw, Aw, Bw, n1w, n2w, xo, yo, co, so, Ao, Bo, n1o, n2o, tol, max_iter,
                            math.nan)
     code = r[0]

@@ -1,9 +1,9 @@
-"""The crossings of two ellipses (or an ellipse and a disc) as the roots of one quartic.
+"""The crossings of a disc or ellipse with any particle, walking the ellipse by a rational parameter.
 
-The cold ``intersection`` solve of a pair whose exponents are all 2 (discs, ellipses: the soybean
-and wheat presets) finds the crossing points A, B here instead of by the general chart walk
-(`solver.contact._intersection_cold` calls it; C, D and the overlap then follow as for any pair,
-in closed form for n = 2).
+The cold ``intersection`` solve of a pair in which the walked particle (`solver.contact._walk_rank`:
+the cheaper boundary) is a disc or an ellipse — every pair with a soybean or wheat seed, and any pair
+with a disc — finds the crossing points A, B here instead of by the general chart walk
+(`solver.contact._intersection_cold` calls it; C, D and the overlap then follow as for any pair).
 
 Walk particle w's boundary in its own scaled frame, where it is the unit circle, by the rational
 parameter t = tan((theta - theta_u) / 2), theta_u the direction of the other particle's centre:
@@ -11,27 +11,32 @@ parameter t = tan((theta - theta_u) / 2), theta_u the direction of the other par
     q(t) = ((1 - t²) u + 2 t v) / (1 + t²),     v = u turned by +90°,
 
 so that t = 0 is w's boundary point on the centre line towards o, t -> ±inf the point opposite,
-and t increasing runs w's boundary counter-clockwise. o's implicit function on that point is
-F_o = |e + N q|² - 1 (e: w's centre in o's scaled frame, N = diag(1/A_o, 1/B_o) R_o^T R_w
-diag(A_w, B_w)), and (1 + t²)² F_o is the quartic
+and t increasing runs w's boundary counter-clockwise. The point in o's scaled frame is
+s(t) = e + N q(t) (e: w's centre there, N = diag(1/A_o, 1/B_o) R_o^T R_w diag(A_w, B_w)), and
+o's implicit function on it is f(t) = |s_x|^n1 + |s_y|^n2 - 1, negative where w is inside o.
 
-    P(t) = |p0 + p1 t + p2 t²|² - (1 + t²)²,     p0 = e + N u, p1 = 2 N v, p2 = e - N u,
+- **o a disc or ellipse** (n1 = n2 = 2, ``_KIND_QUARTIC``): (1 + t²)² f is the quartic
 
-with no square root, power or trigonometric function in it; each evaluation with P' and P'' is a
-few fused Horner steps. P < 0 where w's boundary is inside o.
+      P(t) = |p0 + p1 t + p2 t²|² - (1 + t²)²,     p0 = e + N u, p1 = 2 N v, p2 = e - N u,
 
-The solve: a seed with P < 0 (t = 0, else Halley steps on P' = 0 from there, at most
-``SEED_STEPS``), then on each side the nearest root, started from the seed's cubic model and
-polished by safeguarded Halley steps until the residual F_o predicted after a step is below
-``ROOT_FRAC`` x tol (the step is applied), as the general walks stop. A is the root below the seed
-(w's boundary, counter-clockwise, enters o there), B the one above. About 3.7 evaluations of P
-per pair on the bench's disc and ellipse pairs, against about 10 chart and F evaluations (with
-square roots) of the general walk.
+  with no square root, power or trigonometric function in it: each evaluation with three
+  derivatives is a few Horner steps.
+- **o any superellipse** (``_KIND_POWER``): f itself, its three derivatives from the derivatives of
+  q (q' = w Jq, w = 2 / (1 + t²); J the quarter turn) and of |x|^n, all from one ``pow`` per axis
+  (`solver.shapes._pow_pos`; none for n = 3, 4).
+
+The solve: a seed with f < 0 (t = 0, else Halley steps on f' = 0 from there, at most
+``SEED_STEPS``; a minimum found positive ends it), then on each side the nearest root, started
+from the seed's cubic model and polished by safeguarded Halley steps until the residual f
+predicted after a step is below ``ROOT_FRAC`` x tol (the step is applied), as the general walks
+stop. A is the root below the seed (w's boundary, counter-clockwise, enters o there), B the one
+above. On the bench's disc and ellipse pairs that is about 3.7 evaluations of P per pair, against
+about 10 chart and F evaluations (with square roots) of the general walk.
 
 Anything else — no seed found (the pair may be apart: the general path then finds the separating
 axis the warm start caches), a region reaching past the opposite point (|t| > ``T_MAX``), a
-bracket not closing — returns ``ok = False``, and the general path solves the pair. Four crossings
-(two elongated ellipses crossing like a plus) give the two around the seed, as the general path
+bracket not closing within ``ROOT_ITERS``, a non-finite value — returns ``ok = False``, and the
+general path solves the pair. Four crossings give the two around the seed, as the general path
 does.
 """
 
@@ -42,55 +47,117 @@ import math
 from numba import njit
 
 from solver._jit import CACHE, FASTMATH
+from solver.shapes import _pow_pos
 
-__all__ = ["SEED_STEPS", "ROOT_FRAC", "T_MAX"]
+__all__ = ["SEED_STEPS", "ROOT_FRAC", "T_MAX", "ROOT_ITERS"]
 
-#: Halley steps on P' = 0 towards a point of w inside o before the general path is asked
+#: Halley steps on f' = 0 towards a point of w inside o before the general path is asked
 SEED_STEPS = 8
-#: a root's polish stops when the residual F_o predicted after its step is below this fraction of
+#: a seed search whose Halley step on f' = 0 is below this [t units] while f > 0 is at a positive
+#: minimum of f: the pair is likely apart, and its axis is offered for the separation test
+SEED_MIN_STEP = 1e-5
+#: a root's polish stops when the residual f predicted after its step is below this fraction of
 #: ``tol`` (the general walks' ``EXIT_PRED_FRAC``); the step is applied
 ROOT_FRAC = 1e-3
 #: |t| beyond which the region inside o reaches round to the point opposite o (general path)
 T_MAX = 1e3
-#: Newton steps per root, bracket steps included
+#: Halley, bracket and bisection steps per root
 ROOT_ITERS = 60
+
+_KIND_QUARTIC = 0
+_KIND_POWER = 1
 
 
 @njit(cache=CACHE, fastmath=FASTMATH, inline="always")
-def _quartic(t, c0, c1, c2, c3, c4):
-    """P(t), P'(t), P''(t) of c0 + c1 t + c2 t² + c3 t³ + c4 t⁴."""
-    p = (((c4 * t + c3) * t + c2) * t + c1) * t + c0
-    d = ((4.0 * c4 * t + 3.0 * c3) * t + 2.0 * c2) * t + c1
-    d2 = (12.0 * c4 * t + 6.0 * c3) * t + 2.0 * c2
-    return p, d, d2
+def _phi3(u, n):
+    """|u|^n and its first three derivatives in u, from one ``pow`` of |u|."""
+    if n == 2.0:
+        return u * u, 2.0 * u, 2.0, 0.0
+    au = abs(u)
+    if au == 0.0:
+        return 0.0, 0.0, (0.0 if n > 2.0 else math.inf), 0.0
+    p = _pow_pos(au, n - 1.0)
+    iu = 1.0 / au  # divides while the pow runs
+    d1 = n * p
+    d2 = (n - 1.0) * d1 * iu
+    d3 = (n - 2.0) * d2 * iu
+    if u < 0.0:
+        d1 = -d1
+        d3 = -d3
+    return p * au, d1, d2, d3
+
+
+@njit(cache=CACHE, fastmath=FASTMATH, inline="always")
+def _eval(kind, t, par):
+    """(f, f', f'', f''', scale) at t: ``_KIND_QUARTIC`` P(t) with par[0:5] = its coefficients and
+    scale (1 + t²)² (P / scale is f); ``_KIND_POWER`` f(t) with par = (ex, ey, n00, n01, n10, n11, ux,
+    uy, n1, n2) and scale 1."""
+    if kind == _KIND_QUARTIC:
+        c0, c1, c2, c3, c4 = par[0], par[1], par[2], par[3], par[4]
+        p = (((c4 * t + c3) * t + c2) * t + c1) * t + c0
+        d = ((4.0 * c4 * t + 3.0 * c3) * t + 2.0 * c2) * t + c1
+        d2 = (12.0 * c4 * t + 6.0 * c3) * t + 2.0 * c2
+        w = 1.0 + t * t
+        return p, d, d2, 24.0 * c4 * t + 6.0 * c3, w * w
+    ex, ey, n00, n01, n10, n11, ux, uy, n1, n2 = par
+    tt = t * t
+    ic = 1.0 / (1.0 + tt)
+    w = 2.0 * ic
+    w1 = -t * w * w
+    w2 = w * w * (2.0 * tt * w - 1.0)
+    qx = ((1.0 - tt) * ux - 2.0 * t * uy) * ic
+    qy = ((1.0 - tt) * uy + 2.0 * t * ux) * ic
+    nqx = n00 * qx + n01 * qy
+    nqy = n10 * qx + n11 * qy
+    njx = -n00 * qy + n01 * qx  # N J q
+    njy = -n10 * qy + n11 * qx
+    a1x = w * njx
+    a1y = w * njy
+    ww = w * w
+    a2x = w1 * njx - ww * nqx
+    a2y = w1 * njy - ww * nqy
+    k3 = w2 - ww * w
+    k3b = -3.0 * w * w1
+    a3x = k3 * njx + k3b * nqx
+    a3y = k3 * njy + k3b * nqy
+    px, px1, px2, px3 = _phi3(ex + nqx, n1)
+    py, py1, py2, py3 = _phi3(ey + nqy, n2)
+    f = px + py - 1.0
+    d = px1 * a1x + py1 * a1y
+    d2 = px2 * a1x * a1x + px1 * a2x + py2 * a1y * a1y + py1 * a2y
+    d3 = (px3 * a1x * a1x * a1x + 3.0 * px2 * a1x * a2x + px1 * a3x
+          + py3 * a1y * a1y * a1y + 3.0 * py2 * a1y * a2y + py1 * a3y)
+    return f, d, d2, d3, 1.0
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
-def _root_side(s, dirn, guess, c0, c1, c2, c3, c4, ftol):
-    """The root of P nearest the seed s (P(s) < 0) on the side ``dirn`` (+1 / -1), from ``guess``
-    (a point on that side, e.g. the quadratic model's root). Returns (t, ok).
+def _root_side(kind, par, s, dirn, guess, ftol):
+    """The root of f nearest the seed s (f(s) < 0) on the side ``dirn`` (+1 / -1), from ``guess``
+    (a point on that side, e.g. the seed's cubic model's root). Returns (t, ok).
 
-    Halley steps, kept inside the bracket (lo, hi) once P >= 0 has been seen (else bisection); from a
-    point still inside o where P does not grow outwards, the distance from the seed doubles instead.
-    Stops when the error predicted after the step, (P'' step / 2 P')^2 |step| (Halley's error term
-    without the P''' part), times |P'| / (1 + t²)², the residual F_o it leaves, is below ``ftol``;
-    the step is applied."""
-    lo = s  # P(lo) < 0
+    Halley steps, kept inside the bracket (lo, hi) once f >= 0 has been seen (else bisection); from a
+    point still inside o where f does not grow outwards, the distance from the seed doubles instead.
+    Stops when the error predicted after the step, (f'' step / 2 f')² |step| (Halley's error term
+    without the f''' part), times |f'|, the residual it leaves, is below ``ftol`` (times the
+    quartic's scale); the step is applied."""
+    lo = s  # f(lo) < 0
     x = guess
-    hi = math.nan  # P(hi) >= 0, once found
+    hi = math.nan  # f(hi) >= 0, once found
     for _ in range(ROOT_ITERS):
-        if abs(x) > T_MAX:
+        if not (abs(x) <= T_MAX):
             return x, False
-        f, df, d2 = _quartic(x, c0, c1, c2, c3, c4)
+        f, df, d2, _, sc = _eval(kind, x, par)
         if f == 0.0:
             return x, True
         if f < 0.0:
             lo = x
             if math.isnan(hi) and not (df * dirn > 0.0):
-                x = s + 2.0 * (x - s)  # inside o and P not growing outwards: march on
+                x = s + 2.0 * (x - s)  # inside o and f not growing outwards: march on
                 continue
-        else:
+        elif f > 0.0:
             hi = x
+        else:
+            return x, False  # NaN
         den = 2.0 * df * df - f * d2
         st = 2.0 * f * df / den if den > 0.0 else f / df
         if abs(st) <= 4e-16 * (1.0 + abs(x)):
@@ -103,8 +170,7 @@ def _root_side(s, dirn, guess, c0, c1, c2, c3, c4, ftol):
                 x = 0.5 * (lo + hi)  # bisection: no error prediction from it
             continue
         q = d2 * st
-        w = 1.0 + xn * xn
-        if q * q * abs(st) <= 4.0 * ftol * w * w * abs(df):
+        if q * q * abs(st) <= 4.0 * ftol * sc * abs(df):
             return xn, True
         x = xn
     return x, False
@@ -125,12 +191,57 @@ def _cubic_fix(h, f, df, d2, d3):
 
 
 @njit(cache=CACHE, fastmath=FASTMATH)
-def _ellipse_crossings(xw, yw, cw, sw, Aw, Bw, xo, yo, co, so, Ao, Bo, tol):
-    """Crossings A, B [m] (world) of ellipse w (centre, cos/sin of its angle, semi-axes [m]) with
-    ellipse o, w's boundary counter-clockwise entering o at A; ``tol`` the residual tolerance of
-    ``_pp_contact``. Returns (ok, ax, ay, bx, by); ok False: not decided here (the caller solves
-    the pair by the general path)."""
-    ftol = ROOT_FRAC * tol
+def _crossing_params(kind, par, ftol):
+    """(status, t_A, t_B): 1 the crossings' parameters; 0 no seed, w's boundary at a positive
+    minimum of f at t_A (the pair is likely apart); -1 not decided. The seed, then the root on
+    each side of it."""
+    s = 0.0
+    f, df, d2, d3, _ = _eval(kind, s, par)
+    k = 0
+    while not (f < 0.0):
+        if not (d2 > 0.0):
+            return -1, 0.0, 0.0
+        den = 2.0 * d2 * d2 - df * d3
+        st = df / d2
+        if den > 0.0:
+            st = 2.0 * df * d2 / den  # Halley's step on f' = 0
+        if f > 0.0 and abs(st) <= SEED_MIN_STEP:
+            return 0, s, 0.0
+        if k == SEED_STEPS:
+            return -1, 0.0, 0.0
+        s -= st
+        if not (abs(s) <= T_MAX):
+            return -1, 0.0, 0.0
+        f, df, d2, d3, _ = _eval(kind, s, par)
+        k += 1
+    # first guesses from the quadratic model f + df h + d2 h² / 2 at the seed, then its cubic one
+    ga = s - 0.25
+    gb = s + 0.25
+    if d2 > 0.0:
+        r = math.sqrt(df * df - 2.0 * d2 * f)  # f < 0: real, r > |df|
+        gb = s + (-df + r) / d2 if df <= 0.0 else s - 2.0 * f / (df + r)
+        ga = s - (df + r) / d2 if df >= 0.0 else s - 2.0 * f / (df - r)
+    elif df > 0.0:
+        gb = s - f / df
+    elif df < 0.0:
+        ga = s - f / df
+    ga = s + _cubic_fix(ga - s, f, df, d2, d3)
+    gb = s + _cubic_fix(gb - s, f, df, d2, d3)
+    ta, oka = _root_side(kind, par, s, -1.0, ga, ftol)
+    if not oka:
+        return -1, 0.0, 0.0
+    tb, okb = _root_side(kind, par, s, 1.0, gb, ftol)
+    return (1 if okb else -1), ta, tb
+
+
+@njit(cache=CACHE, fastmath=FASTMATH)
+def _ellipse_crossings(xw, yw, cw, sw, Aw, Bw, xo, yo, co, so, Ao, Bo, n1o, n2o, tol):
+    """Crossings A, B [m] (world) of the disc or ellipse w (centre, cos/sin of its angle, semi-axes
+    [m]) with particle o (its exponents n1o, n2o), w's boundary counter-clockwise entering o at A;
+    ``tol`` the residual tolerance of ``_pp_contact``. Returns (status, ax, ay, bx, by): status 1
+    the crossings; 0 no point of w inside o found, and (ax, ay) a unit world axis from w towards o
+    that likely separates them (o's normal at the point of w where F_o is least: the caller tests
+    it by support values); -1 not decided here (the caller solves the pair by the general path)."""
     dx = xo - xw
     dy = yo - yw
     # e: w's centre in o's scaled frame
@@ -148,59 +259,42 @@ def _ellipse_crossings(xw, yw, cw, sw, Aw, Bw, xo, yo, co, so, Ao, Bo, tol):
     ly = (-sw * dx + cw * dy) / Bw
     L = math.sqrt(lx * lx + ly * ly)
     if not (L > 0.0):
-        return False, 0.0, 0.0, 0.0, 0.0
+        return -1, 0.0, 0.0, 0.0, 0.0
     ux = lx / L
     uy = ly / L
-    au = n00 * ux + n01 * uy
-    av = n10 * ux + n11 * uy
-    p1x = 2.0 * (-n00 * uy + n01 * ux)
-    p1y = 2.0 * (-n10 * uy + n11 * ux)
-    p0x = ex + au
-    p0y = ey + av
-    p2x = ex - au
-    p2y = ey - av
-    c0 = p0x * p0x + p0y * p0y - 1.0
-    c1 = 2.0 * (p0x * p1x + p0y * p1y)
-    c2 = p1x * p1x + p1y * p1y + 2.0 * (p0x * p2x + p0y * p2y) - 2.0
-    c3 = 2.0 * (p1x * p2x + p1y * p2y)
-    c4 = p2x * p2x + p2y * p2y - 1.0
-    # the seed: P(s) < 0
-    s = 0.0
-    f, df, d2 = c0, c1, 2.0 * c2
-    k = 0
-    while f >= 0.0:
-        if k == SEED_STEPS or not (d2 > 0.0):
-            return False, 0.0, 0.0, 0.0, 0.0
-        d3 = 24.0 * c4 * s + 6.0 * c3
-        den = 2.0 * d2 * d2 - df * d3
-        st = df / d2
-        if den > 0.0:
-            st = 2.0 * df * d2 / den  # Halley's step on P' = 0 (P''' is known)
-        s -= st
-        if abs(s) > T_MAX:
-            return False, 0.0, 0.0, 0.0, 0.0
-        f, df, d2 = _quartic(s, c0, c1, c2, c3, c4)
-        k += 1
-    # first guesses from the quadratic model f + df h + d2 h² / 2 at the seed
-    ga = s - 0.25
-    gb = s + 0.25
-    if d2 > 0.0:
-        r = math.sqrt(df * df - 2.0 * d2 * f)  # f < 0: real, r > |df|
-        gb = s + (-df + r) / d2 if df <= 0.0 else s - 2.0 * f / (df + r)
-        ga = s - (df + r) / d2 if df >= 0.0 else s - 2.0 * f / (df - r)
-    elif df > 0.0:
-        gb = s - f / df
-    elif df < 0.0:
-        ga = s - f / df
-    d3 = 24.0 * c4 * s + 6.0 * c3
-    ga = s + _cubic_fix(ga - s, f, df, d2, d3)
-    gb = s + _cubic_fix(gb - s, f, df, d2, d3)
-    ta, oka = _root_side(s, -1.0, ga, c0, c1, c2, c3, c4, ftol)
-    if not oka:
-        return False, 0.0, 0.0, 0.0, 0.0
-    tb, okb = _root_side(s, 1.0, gb, c0, c1, c2, c3, c4, ftol)
-    if not okb:
-        return False, 0.0, 0.0, 0.0, 0.0
+    if n1o == 2.0 and n2o == 2.0:
+        au = n00 * ux + n01 * uy
+        av = n10 * ux + n11 * uy
+        p1x = 2.0 * (-n00 * uy + n01 * ux)
+        p1y = 2.0 * (-n10 * uy + n11 * ux)
+        p0x = ex + au
+        p0y = ey + av
+        p2x = ex - au
+        p2y = ey - av
+        par = (p0x * p0x + p0y * p0y - 1.0,
+               2.0 * (p0x * p1x + p0y * p1y),
+               p1x * p1x + p1y * p1y + 2.0 * (p0x * p2x + p0y * p2y) - 2.0,
+               2.0 * (p1x * p2x + p1y * p2y),
+               p2x * p2x + p2y * p2y - 1.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        st, ta, tb = _crossing_params(_KIND_QUARTIC, par, ROOT_FRAC * tol)
+    else:
+        par = (ex, ey, n00, n01, n10, n11, ux, uy, n1o, n2o)
+        st, ta, tb = _crossing_params(_KIND_POWER, par, ROOT_FRAC * tol)
+    if st < 0:
+        return -1, 0.0, 0.0, 0.0, 0.0
+    if st == 0:
+        # o's outward normal at w's point q(ta): grad F_o in o's scaled frame, to o's frame, to the world
+        ia = 1.0 / (1.0 + ta * ta)
+        qx = ((1.0 - ta * ta) * ux - 2.0 * ta * uy) * ia
+        qy = ((1.0 - ta * ta) * uy + 2.0 * ta * ux) * ia
+        gx = _phi3(ex + n00 * qx + n01 * qy, n1o)[1] / Ao
+        gy = _phi3(ey + n10 * qx + n11 * qy, n2o)[1] / Bo
+        wx = co * gx - so * gy
+        wy = so * gx + co * gy
+        g = math.sqrt(wx * wx + wy * wy)
+        if not (g > 0.0):
+            return -1, 0.0, 0.0, 0.0, 0.0
+        return 0, -wx / g, -wy / g, 0.0, 0.0
     # back to the world: q(t) on w's unit circle, then w's semi-axes and pose
     ia = 1.0 / (1.0 + ta * ta)
     qax = ((1.0 - ta * ta) * ux - 2.0 * ta * uy) * ia
@@ -212,4 +306,4 @@ def _ellipse_crossings(xw, yw, cw, sw, Aw, Bw, xo, yo, co, so, Ao, Bo, tol):
     ay = yw + sw * Aw * qax + cw * Bw * qay
     bx = xw + cw * Aw * qbx - sw * Bw * qby
     by = yw + sw * Aw * qbx + cw * Bw * qby
-    return True, ax, ay, bx, by
+    return 1, ax, ay, bx, by

@@ -111,15 +111,16 @@ def test_swapped_warm_data_have_the_unswapped_meaning(mix_pairs):
     r = contact_batch(pi, si, pj, sj, tol=TOL, warm=warm)
     flags = warm[:, 2].astype(int)
     disc = (si[:, 0] == si[:, 1]) & (sj[:, 0] == sj[:, 1]) & (si[:, 2:] == 2).all(1) & (sj[:, 2:] == 2).all(1)
-    # discs and ellipses (all exponents 2) are solved by the quartic (``solver.ellipse_pair``),
+    # a pair with a disc or ellipse walks it by its rational parameter (``solver.ellipse_pair``),
     # which has no chart parameters either; their chord data must mean the same
-    quartic = (si[:, 2:] == 2).all(1) & (sj[:, 2:] == 2).all(1) & ~disc
-    assert quartic.sum() >= 20
-    assert ((flags[swapped | quartic] & W_CHORD) != 0).all()
+    rational = ((si[:, 2:] == 2).all(1) | (sj[:, 2:] == 2).all(1)) & ~disc
+    assert (rational & ~swapped).sum() >= 20
+    assert ((flags[swapped | rational] & W_CHORD) != 0).all()
     assert ((flags[swapped] & W_TAU) == 0).all()  # the taus would be j's chart parameters
-    assert ((flags[quartic] & W_TAU) == 0).all()
-    assert ((flags[~swapped & ~disc & ~quartic] & W_TAU) != 0).all()
-    for k in np.flatnonzero(swapped | quartic):
+    # (the few whose seed it does not find go to the general walk, which leaves its taus)
+    assert ((flags[rational] & W_TAU) == 0).mean() > 0.9
+    assert ((flags[~swapped & ~disc & ~rational] & W_TAU) != 0).all()
+    for k in np.flatnonzero(swapped | rational):
         xi, yi, ci, s_i = _cs(pi[k])
         size = min(si[k, 1], sj[k, 1])
         rot = np.array([[ci, -s_i], [s_i, ci]])
