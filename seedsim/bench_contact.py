@@ -19,6 +19,8 @@ Row keys: ``method, mix, tol, ns_per_contact, ns_per_contact_warm, overlap_rel_e
 overlap_rel_err_max, normal_err_deg_max, warm_overlap_rel_err_max, failures, missed, fallbacks, n_pairs,
 ref_check_rel_err_max, ns_per_apart, false_contacts``.
 
+``families(...)``: cold timings per shape family of i and j (where the time goes).
+
 ``engine_warm(...)``: the warm start as the engine uses it, on the settled pile of
 ``seedsim bench speed`` (superellipses A/B = 1.25, n = 3): the pair list and warm data of the
 state after ``pre_steps`` steps, every pair moved on by one step of its velocity, then the
@@ -39,7 +41,8 @@ import time
 
 import numpy as np
 
-__all__ = ["run", "engine_warm", "plot", "format_table", "make_pairs", "REF_TOL", "MIXES"]
+__all__ = ["run", "engine_warm", "families", "plot", "format_table", "make_pairs", "REF_TOL", "MIXES",
+           "FAMILIES"]
 
 #: tolerance of the reference solves
 REF_TOL = 1e-14
@@ -109,6 +112,50 @@ def make_pairs(n_pairs=20000, seed=0, mix="full"):
     return pi, si, pj, sj, frac
 
 
+def _near_misses(pi, si, pj, sj, frac, rng):
+    """pose_j (N, 3) of the same pairs moved out along the centre line to a gap of 1e-3 .. 3e-2 of
+    the smaller semi-minor axis (near misses that pass a broad phase's box test)."""
+    size = np.minimum(si[:, 1], sj[:, 1])
+    d = pj[:, :2] - pi[:, :2]
+    dist = np.hypot(d[:, 0], d[:, 1])
+    gap = 10.0 ** rng.uniform(-3.0, math.log10(3e-2), len(pi)) * size
+    pj_apart = pj.copy()
+    pj_apart[:, :2] = pi[:, :2] + ((dist + frac * size + gap) / dist)[:, None] * d
+    return pj_apart
+
+
+#: the four shape families of ``make_pairs`` (pair k has i of family k % 4 and j of family (k // 4) % 4)
+FAMILIES = ("disc", "ellipse", "superellipse", "n1 != n2")
+
+
+def families(n_pairs=20000, seed=0, mix="full", method="intersection", tol=1e-10, repeat=5, max_iter=50):
+    """Cold ``method`` timed per shape family of i and j (``FAMILIES``, 16 cells) and over all pairs:
+    where the narrow phase spends its time. Rows ``{"i", "j", "n", "ns_per_contact", "ns_per_apart"}``,
+    the first with ``i == j == "all"``; each cell's pairs are copied out contiguous and timed as a
+    batch, best of ``repeat`` passes (as :func:`run`, the same pairs and near misses)."""
+    from solver.contact import METHOD_IDS, METHODS, WARM_SIZE
+
+    if method not in METHOD_IDS:
+        raise ValueError(f"method: unknown method {method!r}; expected one of {', '.join(METHODS)}")
+    pi, si, pj, sj, frac = make_pairs(n_pairs, seed, mix)
+    pj_apart = _near_misses(pi, si, pj, sj, frac, np.random.default_rng(seed + 1))
+    fam = np.arange(n_pairs) % 16
+    mid = METHOD_IDS[method]
+    cells = [("all", "all", np.arange(n_pairs))]
+    cells += [(FAMILIES[f % 4], FAMILIES[f // 4], np.flatnonzero(fam == f)) for f in range(16)]
+    _time_kernel(pi[:2], si[:2], pj[:2], sj[:2], mid, tol, max_iter, np.zeros((2, WARM_SIZE)), 1)  # compile
+    rows = []
+    for fi, fj, idx in cells:
+        if len(idx) == 0:
+            continue
+        a, b, c, d, e = (np.ascontiguousarray(x[idx]) for x in (pi, si, pj, sj, pj_apart))
+        zeros = np.zeros((len(idx), WARM_SIZE))
+        ns = _time_kernel(a, b, c, d, mid, float(tol), max_iter, zeros, repeat)[0]
+        ns_a = _time_kernel(a, b, e, d, mid, float(tol), max_iter, zeros, repeat)[0]
+        rows.append(dict(i=fi, j=fj, n=int(len(idx)), ns_per_contact=ns, ns_per_apart=ns_a))
+    return rows
+
+
 def _time_kernel(pi, si, pj, sj, mid, tol, max_iter, warm0, repeat):
     from solver.contact import _contact_many
 
@@ -175,12 +222,7 @@ def run(methods=None, tols=(1e-6, 1e-8, 1e-10), n_pairs=20000, seed=0, repeat=3,
     pj2 = pj.copy()
     pj2[:, :2] += move[:, None] * rng.normal(size=(n_pairs, 2))
     pj2[:, 2] += move / size * rng.normal(size=n_pairs)
-    # near misses: the same pairs moved out along the centre line to a gap of 1e-3 .. 3e-2 of the size
-    d = pj[:, :2] - pi[:, :2]
-    dist = np.hypot(d[:, 0], d[:, 1])
-    gap = 10.0 ** rng.uniform(-3.0, math.log10(3e-2), n_pairs) * size
-    pj_apart = pj.copy()
-    pj_apart[:, :2] = pi[:, :2] + ((dist + frac * size + gap) / dist)[:, None] * d
+    pj_apart = _near_misses(pi, si, pj, sj, frac, rng)
     refs = {}
     for kind in ("intersection", "mtd"):
         refs[kind] = (contact_batch(pi, si, pj, sj, method=kind, tol=REF_TOL),

@@ -375,18 +375,24 @@ def bench_contact(
                                 help="Instead: the warm start as the engine uses it, on the settled pile."),
     mix: str = typer.Option("full", "--mix",
                             help="Pairs: 'full' (n 1.3-25, n1 != n2, aspect 1:5) or 'seeds' (the presets' shapes)."),
+    by_family: bool = typer.Option(False, "--families",
+                                   help="Instead: cold intersection (tol 1e-10) per shape family of i and j."),
 ) -> None:
     """Every narrow-phase method x tolerance: ns per contact, error, failures."""
     from seedsim.bench_contact import MIXES
 
     if mix not in MIXES:
         raise _fail(f"--mix: expected one of {', '.join(MIXES)}, got {mix!r}")
+    if engine and by_family:
+        raise _fail("--engine and --families: choose one")
 
     def body():
         from seedsim import bench_contact
 
         if engine:
             return [bench_contact.engine_warm()]
+        if by_family:
+            return bench_contact.families(n_pairs=n_pairs, mix=mix)
         rows = bench_contact.run(n_pairs=n_pairs, mix=mix)
         if plot is not None:
             bench_contact.plot(rows, plot)

@@ -42,3 +42,12 @@ def test_bench_contact_covers_every_method_and_tolerance(tmp_path):
         if r["method"] == "intersection":
             assert r["failures"] == 0 and r["false_contacts"] == 0
     assert (tmp_path / "c.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_bench_contact_families_prints_one_row_per_cell():
+    rows = bench("contact", "--families", "--pairs", 48, "--json")
+    assert rows[0]["i"] == "all" and rows[0]["n"] == 48 and len(rows) == 17
+    assert all(r["ns_per_contact"] > 0 for r in rows)
+    r = subprocess.run([sys.executable, "-m", "seedsim.cli", "bench", "contact", "--families", "--engine"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode != 0 and "choose one" in r.stderr and "Traceback" not in r.stderr

@@ -68,3 +68,16 @@ def test_seeds_mix_holds_the_preset_shapes_and_overlaps():
 
     with pytest.raises(ValueError, match="mix 'x'"):
         bench_contact.make_pairs(4, mix="x")
+
+
+def test_family_rows_cover_every_cell_once():
+    """``families``: one row over all pairs, then one per (family of i, family of j) cell, each cell
+    holding exactly the pairs of ``make_pairs``'s k % 4, (k // 4) % 4 families."""
+    rows = bench_contact.families(n_pairs=64, seed=3, repeat=1)
+    assert (rows[0]["i"], rows[0]["j"], rows[0]["n"]) == ("all", "all", 64)
+    cells = [(r["i"], r["j"]) for r in rows[1:]]
+    assert len(cells) == 16 and len(set(cells)) == 16
+    assert {c[0] for c in cells} == set(bench_contact.FAMILIES)
+    assert sum(r["n"] for r in rows[1:]) == 64
+    for r in rows:
+        assert r["ns_per_contact"] > 0 and r["ns_per_apart"] > 0
