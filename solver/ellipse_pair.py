@@ -52,7 +52,7 @@ from solver.shapes import _pow_pos
 __all__ = ["SEED_STEPS", "ROOT_FRAC", "T_MAX", "ROOT_ITERS"]
 
 #: Halley steps on f' = 0 towards a point of w inside o before the general path is asked
-SEED_STEPS = 8
+SEED_STEPS = 16
 #: a seed search whose Halley step on f' = 0 is below this [t units] while f > 0 is at a positive
 #: minimum of f: the pair is likely apart, and its axis is offered for the separation test
 SEED_MIN_STEP = 1e-5
