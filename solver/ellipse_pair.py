@@ -26,18 +26,22 @@ o's implicit function on it is f(t) = |s_x|^n1 + |s_y|^n2 - 1, negative where w 
   (`solver.shapes._pow_pos`; none for n = 3, 4).
 
 The solve: a seed with f < 0 (t = 0, else Halley steps on f' = 0 from there, at most
-``SEED_STEPS``; a minimum found positive ends it), then on each side the nearest root, started
-from the seed's cubic model and polished by safeguarded Halley steps until the residual f
-predicted after a step is below ``ROOT_FRAC`` x tol (the step is applied), as the general walks
-stop. A is the root below the seed (w's boundary, counter-clockwise, enters o there), B the one
-above. On the bench's disc and ellipse pairs that is about 3.7 evaluations of P per pair, against
-about 10 chart and F evaluations (with square roots) of the general walk.
+``SEED_STEPS``; a minimum found positive ends it: status 0, below), then on each side the root
+next to the seed, started from the seed's cubic model, every move bounded by ``STEP_MAX`` until a
+point outside o is seen, and polished by safeguarded Halley steps until the residual predicted
+after a step, the general walks' prediction (``_root_side``), is below ``ROOT_FRAC`` x tol (the step
+is applied). A is the root below the seed (w's boundary, counter-clockwise, enters o there), B the
+one above. On the bench's disc and ellipse pairs that is about 3.7 evaluations of P per pair,
+against about 10 chart and F evaluations (with square roots) of the general walk.
 
-Anything else — no seed found (the pair may be apart: the general path then finds the separating
-axis the warm start caches), a region reaching past the opposite point (|t| > ``T_MAX``), a
-bracket not closing within ``ROOT_ITERS``, a non-finite value — returns ``ok = False``, and the
-general path solves the pair. Four crossings give the two around the seed, as the general path
-does.
+Anything else — no seed found, a region reaching past the opposite point (|t| > ``T_MAX``), a
+bracket not closing within ``ROOT_ITERS``, a non-finite value — returns status -1, and the general
+path solves the pair. A pair just apart returns status 0 with o's normal at the point where the
+search stopped (the least f, or for the quartic the least P = (1 + t²)² f) as a candidate
+separating axis; the caller keeps it only if support values separate the pair, else the general
+path decides. With four crossings the search returns the two next to the seed, unless an arc of w
+outside o shorter than ``STEP_MAX`` lies between (deep overlaps only: half a semi-minor axis and
+more).
 """
 
 from __future__ import annotations
@@ -49,7 +53,7 @@ from numba import njit
 from solver._jit import CACHE, FASTMATH
 from solver.shapes import _pow_pos
 
-__all__ = ["SEED_STEPS", "ROOT_FRAC", "T_MAX", "ROOT_ITERS"]
+__all__ = ["SEED_STEPS", "SEED_MIN_STEP", "ROOT_FRAC", "T_MAX", "ROOT_ITERS", "STEP_MAX"]
 
 #: Halley steps on f' = 0 towards a point of w inside o before the general path is asked
 SEED_STEPS = 16
@@ -63,6 +67,9 @@ ROOT_FRAC = 1e-3
 T_MAX = 1e3
 #: Halley, bracket and bisection steps per root
 ROOT_ITERS = 60
+#: largest move [t units] of a root search before it has seen a point of w outside o (so that it
+#: does not step over a short arc outside o to a farther crossing)
+STEP_MAX = 0.3
 
 _KIND_QUARTIC = 0
 _KIND_POWER = 1
@@ -135,24 +142,26 @@ def _root_side(kind, par, s, dirn, guess, ftol):
     """The root of f nearest the seed s (f(s) < 0) on the side ``dirn`` (+1 / -1), from ``guess``
     (a point on that side, e.g. the seed's cubic model's root). Returns (t, ok).
 
-    Halley steps, kept inside the bracket (lo, hi) once f >= 0 has been seen (else bisection); from a
-    point still inside o where f does not grow outwards, the distance from the seed doubles instead.
-    Stops when the error predicted after the step, (f'' step / 2 f')² |step| (Halley's error term
-    without the f''' part), times |f'|, the residual it leaves, is below ``ftol`` (times the
-    quartic's scale); the step is applied."""
+    Until a point outside o (f >= 0) is seen, every move away from the seed is at most ``STEP_MAX``:
+    Halley's step where f grows outwards, else the distance from the seed doubled. Then Halley steps
+    are kept inside the bracket (lo, hi), else bisection. Stops when the residual predicted after a
+    Halley step is below ``ftol`` (times the quartic's scale): |f| a², a = f f'' / (2 f'²), the
+    quadratic model's remainder at the step, plus |f'''| |step|³ / 6, as the general walks'
+    ``_exit_root`` predicts it; the step is applied. An outside arc of w shorter than ``STEP_MAX``
+    can still be stepped over (as the general walks' steps can)."""
     lo = s  # f(lo) < 0
     x = guess
     hi = math.nan  # f(hi) >= 0, once found
     for _ in range(ROOT_ITERS):
         if not (abs(x) <= T_MAX):
             return x, False
-        f, df, d2, _, sc = _eval(kind, x, par)
+        f, df, d2, d3, sc = _eval(kind, x, par)
         if f == 0.0:
             return x, True
         if f < 0.0:
             lo = x
             if math.isnan(hi) and not (df * dirn > 0.0):
-                x = s + 2.0 * (x - s)  # inside o and f not growing outwards: march on
+                x += dirn * min(abs(x - s), STEP_MAX)  # inside o, f not growing outwards: march on
                 continue
         elif f > 0.0:
             hi = x
@@ -161,16 +170,21 @@ def _root_side(kind, par, s, dirn, guess, ftol):
         den = 2.0 * df * df - f * d2
         st = 2.0 * f * df / den if den > 0.0 else f / df
         if abs(st) <= 4e-16 * (1.0 + abs(x)):
-            return x, True  # a step at rounding: as close as double precision gets
+            # a step at rounding: as close as double precision gets, if this is a root at all
+            return x, (not math.isnan(hi)) or abs(f) <= ftol * sc
         xn = x - st
-        if not ((xn - lo) * dirn > 0.0 and (math.isnan(hi) or (hi - xn) * dirn > 0.0)):
-            if math.isnan(hi):
-                x = s + 2.0 * (x - s)
-            else:
-                x = 0.5 * (lo + hi)  # bisection: no error prediction from it
+        if math.isnan(hi):
+            if abs(xn - x) > STEP_MAX:  # no point outside o seen yet: a bounded step
+                xn = x + dirn * STEP_MAX
+            if not ((xn - lo) * dirn > 0.0):
+                x += dirn * min(abs(x - s), STEP_MAX)
+                continue
+        elif not ((xn - lo) * dirn > 0.0 and (hi - xn) * dirn > 0.0):
+            x = 0.5 * (lo + hi)  # bisection: no error prediction from it
             continue
-        q = d2 * st
-        if q * q * abs(st) <= 4.0 * ftol * sc * abs(df):
+        a = f * d2 / (2.0 * df * df)
+        ast = abs(st)
+        if abs(f) * a * a + abs(d3) * ast * ast * ast / 6.0 <= ftol * sc:
             return xn, True
         x = xn
     return x, False
@@ -225,8 +239,8 @@ def _crossing_params(kind, par, ftol):
         gb = s - f / df
     elif df < 0.0:
         ga = s - f / df
-    ga = s + _cubic_fix(ga - s, f, df, d2, d3)
-    gb = s + _cubic_fix(gb - s, f, df, d2, d3)
+    ga = s + max(_cubic_fix(ga - s, f, df, d2, d3), -STEP_MAX)
+    gb = s + min(_cubic_fix(gb - s, f, df, d2, d3), STEP_MAX)
     ta, oka = _root_side(kind, par, s, -1.0, ga, ftol)
     if not oka:
         return -1, 0.0, 0.0
@@ -240,8 +254,8 @@ def _ellipse_crossings(xw, yw, cw, sw, Aw, Bw, xo, yo, co, so, Ao, Bo, n1o, n2o,
     [m]) with particle o (its exponents n1o, n2o), w's boundary counter-clockwise entering o at A;
     ``tol`` the residual tolerance of ``_pp_contact``. Returns (status, ax, ay, bx, by): status 1
     the crossings; 0 no point of w inside o found, and (ax, ay) a unit world axis from w towards o
-    that likely separates them (o's normal at the point of w where F_o is least: the caller tests
-    it by support values); -1 not decided here (the caller solves the pair by the general path)."""
+    that likely separates them (o's normal where the seed search stopped at a minimum of f, or of
+    P for the quartic: the caller tests it by support values); -1 not decided here (the caller solves the pair by the general path)."""
     dx = xo - xw
     dy = yo - yw
     # e: w's centre in o's scaled frame

@@ -128,3 +128,31 @@ def test_a_disc_inside_an_ellipse_is_handed_back():
     s = contact_batch(pj[None], small[None], pi[None], big[None], tol=1e-10)
     assert r.code[0] == s.code[0] != 0
     assert r.overlap[0] == pytest.approx(s.overlap[0], rel=1e-9)
+
+
+def test_a_flat_seed_pressed_deep_into_a_disc():
+    """A flat-sided seed (n1 = 19.7, aspect 1:4.8) pushed end first 0.3 .. 0.5 of its length into a
+    disc: D lies at the seed's inner end, and the ray to it starts on the seed's centre line, where
+    F changes little along the ray. Halley's step is tiny there however far the boundary is (it
+    shrinks like 2 F'/F''), and a solve that stopped on that small step put D next to the chord
+    (overlap 0.01 instead of 0.4, in 92 of 554 such pairs). The fast path, the general walk and the
+    dense reference agree, in both orders."""
+    rng = np.random.default_rng(RNG_SEED + 7)
+    disc = np.array([0.9688, 0.9688, 2.0, 2.0])
+    bar = np.array([0.648, 0.136, 19.67, 2.06])
+    checked = 0
+    while checked < 24:
+        pw, po = naive.place_pair(rng, disc, bar, -rng.uniform(0.3, 0.5) * bar[0])
+        ref = naive.chord_contact(pw, disc, po, bar)
+        if ref is None or ref["crossings"] != 2:
+            continue
+        checked += 1
+        r = contact_batch(pw[None], disc[None], po[None], bar[None], tol=1e-10)
+        s = contact_batch(po[None], bar[None], pw[None], disc[None], tol=1e-10)
+        g = _intersection_core(pw[0], pw[1], math.cos(pw[2]), math.sin(pw[2]), *disc,
+                               po[0], po[1], math.cos(po[2]), math.sin(po[2]), *bar, 1e-14, 50, math.nan)
+        assert g[0] == 1 and g[1] == pytest.approx(ref["overlap"], rel=1e-6)
+        assert r.code[0] == 1 and r.overlap[0] == pytest.approx(ref["overlap"], rel=1e-6)
+        assert float(np.dot(r.normal[0], ref["normal"])) > math.cos(1e-7)
+        assert s.overlap[0] == pytest.approx(r.overlap[0], rel=1e-8)
+        np.testing.assert_allclose(s.normal[0], -r.normal[0], atol=1e-8)
