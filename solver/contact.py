@@ -28,8 +28,9 @@ Methods (``METHODS``, ids in ``METHOD_IDS``):
   an n = 3 seed against an ellipse costs what the ellipse against the n = 3 seed costs. **A disc or
   ellipse walked** is walked by its rational half-angle parameter instead (``solver.ellipse_pair``:
   against a disc or ellipse the crossings are the roots of a quartic, against any other shape of
-  F_j with one ``pow`` per axis; a pair just apart is settled there when the axis it offers, j's
-  normal where F_j is least on i, separates them by support values); what it does not settle goes on
+  F_j with one ``pow`` per axis; a pair just apart is settled there when the axis it offers, the
+  other particle's normal where the search stopped at a minimum of its F along the walked boundary,
+  separates them by support values); what it does not settle goes on
   as below. The MTD fallback and its chord retry walk i as given. Seed: i's support point towards c_j (the unit
   centre line, no trigonometry), after a separating-axis test
   along the centre line (``h_i(u) + h_j(-u) < |c_j - c_i|``: apart, two support evaluations; the
@@ -117,8 +118,9 @@ code 0 apart, 1 contact, 2 contact after a fallback, -1 every method failed. ``m
 ``METHOD_IDS[name]``, optionally ``| NO_FALLBACK``. ``tol`` is dimensionless: implicit-function residuals
 ``|F| <= tol`` (F ≈ n·distance/size near a boundary) and MTD angle brackets ``<= tol`` [rad].
 ``warm`` (WARM_SIZE,) = (22,) float64, in/out: ``warm[2]`` is a bit mask, 0 = cold; ``W_TAU`` (1):
-``warm[0:2]`` hold tau_A, tau_B (i's chart) of the last cold solve when it walked i (not set after a
-swapped solve; no kernel reads them at present); ``W_MTD`` (2): ``warm[3]`` holds the MTD
+``warm[0:2]`` hold tau_A, tau_B (i's chart) of the last cold solve when it walked i by the chart (not
+set after a swapped solve or a disc or ellipse walked by ``solver.ellipse_pair``; no kernel reads
+them at present); ``W_MTD`` (2): ``warm[3]`` holds the MTD
 angle [rad]; ``W_CHORD`` (4): ``warm[4:8]`` = A, B in i's local frame [m] (i's boundary, CCW,
 enters j at A), ``warm[8:10]`` = the distances [m] from the chord midpoint to C and D, the same
 meaning whichever boundary the cold solve walked; ``W_AXIS`` (8): ``warm[4:6]`` = a unit world
@@ -518,7 +520,9 @@ def _halley_step(F, df, d2):
     Written with one division on the iteration's dependency chain, 2 F F' / (2 F'^2 - F F''),
     and the test 2 F'^2 - F F'' > F'^2 (the same for either sign of F'). An infinite F'' (an n < 2
     axis point) gives Newton's step for F > 0 or F = 0 (the test is False, also for NaN) and a
-    zero Halley step for F < 0, as the quotient form does."""
+    zero Halley step for F < 0, as the quotient form does. Far from the root on the convex side
+    (F < 0 < F'', |F| F'' >= F'^2) Halley's step shrinks like 2 F'/F'' however far the root is:
+    a caller that stops on small steps must not stop on one of these (``_ray_root``)."""
     gg = df * df
     den = 2.0 * gg - F * d2
     if den > gg:
@@ -586,6 +590,12 @@ def _ray_root(mx, my, ux, uy, xc, yc, c, s, A, B, n1, n2, s0, tol, max_iter):
         xn = -1.0
         if df > 0.0:
             st, cubic = _halley_step(F, df, d2)
+            if cubic and -F * d2 >= df * df:
+                # far inside where F hardly changes yet (the flat middle of a blocky seed): Halley's
+                # step is small however far the boundary is, no sign of convergence; Newton's
+                # overshoots into the bracket instead
+                st = F / df
+                cubic = False
             if abs(F) <= tol or abs(st) <= (small_h if cubic else small_n):
                 xp = x - st
                 return (xp if xp > 0.0 else 0.0), True  # a root within the step of m: m itself
@@ -1503,10 +1513,12 @@ def _intersection_cold(xi, yi, ci, si, Ai, Bi, n1i, n2i, xj, yj, cj, sj, Aj, Bj,
     """The cold ``intersection`` solve of the dispatcher, walking the cheaper boundary.
 
     When j's boundary is cheaper to walk (``_walk_rank``; ties keep i) the pair (j, i) is solved and
-    mapped back: the same overlap and point as ``_intersection`` of (j, i) bit for bit, the normal
+    mapped back: the same overlap and point as the cold solve of (j, i) bit for bit, the normal
     negated. The warm data are stored in (i, j) terms, as an unswapped solve would: A is (j, i)'s B and
     B its A (i's boundary, CCW, enters j at A), both in i's local frame; s_C is (j, i)'s s_D and s_D its
     s_C; a separating axis is negated; ``W_TAU`` is cleared (the taus would be j's chart parameters).
+    A walked disc or ellipse goes by ``solver.ellipse_pair`` first (no ``W_TAU`` either); then
+    ``_intersection`` of (j, i), which walks it by the chart, agrees only to the tolerance.
     Returns (code, overlap, nx, ny, px, py) as ``_intersection``."""
     swap = _walk_rank(n1j, n2j) < _walk_rank(n1i, n2i)
     # the walked particle w and the other o; one call site of the solve for both orders

@@ -6,6 +6,7 @@ against the roots of cubics, and the cold crossings' residuals in long double.""
 import math
 
 import numpy as np
+import pytest
 
 from tests import naive
 from solver import contact
@@ -101,6 +102,21 @@ def test_halley_ray_root_against_bisection():
     # m outside (past the boundary): 0, as a tangency within the tolerance
     r, ok = _ray_root(3.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 2.0, 2.0, 0.0, 1e-12, 50)
     assert ok and r == 0.0
+
+
+@pytest.mark.parametrize("n1", [4.0, 10.0, 19.67, 25.0])
+def test_ray_root_from_the_flat_middle_of_a_blocky_seed(n1):
+    """From near the centre line of a blocky seed along its long axis F hardly changes at first
+    (F' ~ |u|^(n-1)): Halley's step there is ~2|u|A/(n - 1) however far the boundary is, and must
+    not be taken for convergence (it put D next to the chord of deep contacts). The root is the
+    end of the seed, |u|^n1 = 1 - |v|^n2, in closed form."""
+    A, B, n2 = 0.648, 0.136, 2.06
+    for u0 in (0.0, 1e-9, 1e-6, 1e-3, 0.05):
+        for v0 in (0.0, 0.3, -0.6):
+            end = A * (1.0 - abs(v0) ** n2) ** (1.0 / n1)
+            for sign in (1.0, -1.0):
+                r, ok = _ray_root(u0 * A, v0 * B, sign, 0.0, 0.0, 0.0, 1.0, 0.0, A, B, n1, n2, 0.0, 1e-10, 50)
+                assert ok and r == pytest.approx(end - sign * u0 * A, rel=1e-9), (u0, v0, sign, r)
 
 
 def test_cubic_first_step_against_the_roots_of_cubics():
