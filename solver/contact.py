@@ -1142,7 +1142,9 @@ def _exit_root(t0, f0, df0, d2f0, direction, first, xi, yi, ci, si, Ai, Bi, n1i,
         elif direction * df > 0.0:
             st, cubic = _halley_step(f, df, d2)
             xn = x - st
-            small = abs(st) <= (small_h if cubic else small_n)
+            # a small Halley step far inside on the convex side (f < 0 < f'', |f| f'' >= f'²) only
+            # says f is flat there, not that the root is near (``_halley_step``): no stop on it
+            small = abs(st) <= (small_h if cubic else small_n) and not (f < 0.0 and -f * d2 >= df * df)
             if not small and have_pt and x != xprev:
                 # the residual after the step, predicted: the quadratic model's remainder (f a² for
                 # Halley's step, a = f f''/(2 f'²); f'' st²/2 for Newton's) plus f''' st³/6, f'''

@@ -347,8 +347,8 @@ def _ray_exit(ox, oy, dx, dy, A, B, n1, n2, rb, x0, xtol, max_iter):
 @njit(cache=CACHE, fastmath=FASTMATH)
 def _line_root(ox, oy, dx, dy, A, B, n1, n2, lo, hi, x0, xtol, max_iter):
     """The root of the convex g(s) = F(O + s d) in the bracket g(lo) < 0 <= g(hi), by Halley's method
-    (g' and g'' from the same ``pow`` as g, ``_dir_derivs_inv``; Newton where Halley's denominator is
-    small) kept in the bracket (bisection for a step leaving it). Stops at a step below
+    (g' and g'' from the same ``pow`` as g, ``_dir_derivs_inv``; Newton where Halley's correction is
+    not within a factor 2 of 1, far from the root) kept in the bracket (bisection for a step leaving it). Stops at a step below
     ``1e-2 sqrt(xtol s_ref)`` after a Newton step or ``3e-4 (xtol/s_ref)^(1/4) s_ref`` after a Halley
     step, s_ref = max(A, B) (the remaining error is ~step² or ~step³ in units of the size, far below
     xtol), with the step applied as a free polish, or when the bracket is below xtol. Returns (s, ok)."""
@@ -372,7 +372,11 @@ def _line_root(ox, oy, dx, dy, A, B, n1, n2, lo, hi, x0, xtol, max_iter):
         if dg > 0.0:
             st = g / dg
             den = 1.0 - 0.5 * st * d2 / dg
-            if den > 0.5:  # False for NaN (infinite g'' at an axis point of n < 2): Newton
+            # Halley's while 0.5 < den < 1.5, else Newton (also for NaN: infinite g'' at an axis
+            # point of n < 2). Far inside on the convex side (g < 0, den >= 1.5, e.g. the flat
+            # middle of a blocky seed) Halley's step shrinks like 2 g'/g'' however far the root is,
+            # and a small step there would pass for convergence; Newton's goes into the bracket.
+            if 0.5 < den < 1.5:
                 st = st / den
                 cubic = True
             xn = x - st

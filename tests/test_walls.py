@@ -1002,3 +1002,20 @@ def test_a_short_stretch_outside_between_two_regions_is_not_jumped(kind, shape, 
     assert shapely.contains_xy(poly.buffer(-1e-3 * size), pts[:, 0], pts[:, 1]).any()
     assert code == 1 and 0.0 < ov < size
     assert shapely.contains_xy(poly, px, py)  # the contact point lies in the overlap
+
+
+@pytest.mark.parametrize("n1", [4.0, 10.0, 19.67, 25.0])
+def test_line_root_from_the_flat_middle_of_a_blocky_seed(n1):
+    """The ray root of the wall solves (`_line_root`) started near the centre line of a blocky seed,
+    along its long axis, where F hardly changes (F' ~ |u|^(n-1)): Halley's step there is tiny however
+    far the end is, and must not pass for convergence. The end of the seed is in closed form."""
+    from solver.walls import _line_root
+
+    A, B, n2 = 0.648, 0.136, 2.06
+    for u0 in (0.0, 1e-9, 1e-6, 1e-3, 0.05):
+        for v0 in (0.0, 0.3, -0.6):
+            end = A * (1.0 - abs(v0) ** n2) ** (1.0 / n1)
+            for sign in (1.0, -1.0):
+                for x0 in (0.0, 0.5 * A):
+                    r, ok = _line_root(u0 * A, v0 * B, sign, 0.0, A, B, n1, n2, 0.0, 2.0 * A, x0, 1e-12, 60)
+                    assert ok and r == pytest.approx(end - sign * u0 * A, rel=1e-9), (u0, v0, sign, x0, r)
