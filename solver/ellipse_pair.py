@@ -255,7 +255,8 @@ def _ellipse_crossings(xw, yw, cw, sw, Aw, Bw, xo, yo, co, so, Ao, Bo, n1o, n2o,
     ``tol`` the residual tolerance of ``_pp_contact``. Returns (status, ax, ay, bx, by): status 1
     the crossings; 0 no point of w inside o found, and (ax, ay) a unit world axis from w towards o
     that likely separates them (o's normal where the seed search stopped at a minimum of f, or of
-    P for the quartic: the caller tests it by support values); -1 not decided here (the caller solves the pair by the general path)."""
+    P for the quartic: the caller tests it by support values); -1 not decided here (the caller
+    solves the pair by the general path)."""
     dx = xo - xw
     dy = yo - yw
     # e: w's centre in o's scaled frame

@@ -348,10 +348,11 @@ def _ray_exit(ox, oy, dx, dy, A, B, n1, n2, rb, x0, xtol, max_iter):
 def _line_root(ox, oy, dx, dy, A, B, n1, n2, lo, hi, x0, xtol, max_iter):
     """The root of the convex g(s) = F(O + s d) in the bracket g(lo) < 0 <= g(hi), by Halley's method
     (g' and g'' from the same ``pow`` as g, ``_dir_derivs_inv``; Newton where Halley's correction is
-    not within a factor 2 of 1, far from the root) kept in the bracket (bisection for a step leaving it). Stops at a step below
-    ``1e-2 sqrt(xtol s_ref)`` after a Newton step or ``3e-4 (xtol/s_ref)^(1/4) s_ref`` after a Halley
-    step, s_ref = max(A, B) (the remaining error is ~step² or ~step³ in units of the size, far below
-    xtol), with the step applied as a free polish, or when the bracket is below xtol. Returns (s, ok)."""
+    not within a factor 2 of 1, far from the root) kept in the bracket (bisection for a step
+    leaving it). Stops at a step below ``1e-2 sqrt(xtol s_ref)`` after a Newton step or
+    ``3e-4 (xtol/s_ref)^(1/4) s_ref`` after a Halley step, s_ref = max(A, B) (the remaining error is
+    ~step² or ~step³ in units of the size, far below xtol), with the step applied as a free polish,
+    or when the bracket is below xtol. Returns (s, ok)."""
     size = max(A, B)
     tol = xtol / size
     small_n = 1e-2 * math.sqrt(tol) * size
