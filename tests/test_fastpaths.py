@@ -204,19 +204,13 @@ def test_bench_pairs_need_no_fallback_cold_and_apart():
     minimiser (f' = 0), where no bracket forms."""
     import math
 
-    from seedsim.bench_contact import make_pairs
+    from seedsim.bench_contact import _near_misses, make_pairs
     from solver.contact import _intersection_seed, _kk
 
     pi, si, pj, sj, frac = make_pairs(20000, seed=0)
     nofb = contact_batch(pi, si, pj, sj, tol=1e-10, fallback=False)
     assert (nofb.code == 1).all()
-    rng = np.random.default_rng(1)
-    size = np.minimum(si[:, 1], sj[:, 1])
-    d = pj[:, :2] - pi[:, :2]
-    dist = np.hypot(d[:, 0], d[:, 1])
-    gap = 10.0 ** rng.uniform(-3.0, math.log10(3e-2), len(pi)) * size
-    pa = pj.copy()
-    pa[:, :2] = pi[:, :2] + ((dist + frac * size + gap) / dist)[:, None] * d
+    pa = _near_misses(pi, si, pj, sj, frac, np.random.default_rng(1))
     status = []
     for k in range(1500):
         (xi, yi, ti), (Ai, Bi, n1i, n2i) = pi[k], si[k]
