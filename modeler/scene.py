@@ -738,6 +738,9 @@ def load_scene(path, overrides: dict | None = None) -> Scene:
     label = str(path)
     path = Path(path)
     raw = parse_toml(path, label)
+    if "sweep" in raw and "drawing" not in raw:
+        raise SceneError(f"{label}: a sweep file ([sweep] and [[variants]]), not a scene: "
+                         f"run it with `seedsim sweep {label}`")
     data, set_paths = apply_overrides(raw, overrides, label)
     try:
         spec = SceneSpec.model_validate(data)

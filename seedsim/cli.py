@@ -87,6 +87,21 @@ def _root(
 
 
 # ---------------------------------------------------------------------------------------- inspect
+def _not_a_drawing(path: Path) -> str:
+    """The one-line error for a TOML file given to ``inspect``, naming the drawing a scene uses."""
+    import tomllib
+
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8-sig"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        data = {}
+    file = data.get("drawing", {}).get("file") if isinstance(data.get("drawing"), dict) else None
+    if isinstance(file, str):
+        return (f"{path}: a scene file, not a DXF drawing: inspect its drawing with "
+                f"`seedsim inspect {path.parent / file}`")
+    return f"{path}: a TOML file, not a DXF drawing (inspect reads .dxf drawings)"
+
+
 @app.command()
 def inspect(
     drawing: Path = typer.Argument(..., help="DXF drawing of a seed meter."),
@@ -101,6 +116,8 @@ def inspect(
         import cadbridge
         from cadbridge.summary import format_table, summarize
 
+        if drawing.suffix.lower() == ".toml" and drawing.is_file():
+            raise _fail(_not_a_drawing(drawing))
         dwg = cadbridge.load(drawing, units=units)
         for w in dwg.warnings:
             typer.echo(f"seedsim: warning: {w}", err=True)

@@ -108,6 +108,9 @@ def load_sweep(path) -> tuple[Path, str, list[Variant], int | None]:
     except tomllib.TOMLDecodeError as exc:
         raise SweepError(f"{path}: not valid TOML: {exc}") from None
     unknown = set(data) - {"sweep", "variants"}
+    if "sweep" not in data and "drawing" in data:
+        raise SweepError(f"{path}: a scene file, not a sweep ([sweep] and [[variants]]): "
+                         f"run it with `seedsim run {path}`")
     if unknown:
         raise SweepError(f"{path}: {sorted(unknown)[0]}: unknown key; expected [sweep] and [[variants]]")
     sw = data.get("sweep")

@@ -212,6 +212,25 @@ def test_export_and_sweep_refuse_before_they_write(tmp_path):
     assert not (tmp_path / "sw").exists()  # nothing written for a sweep that could not start
 
 
+def test_a_file_given_to_the_wrong_command_names_the_right_one():
+    """A sweep file to `run`, a scene to `sweep` and a scene to `inspect` used to fail on the first
+    unexpected key ("sweep: unknown key; did you mean "seeds"?", "not a DXF file"); each now says what
+    the file is and which command reads it."""
+    scene = SAMPLES / "inner_cell_maize.toml"
+    sweep = SAMPLES / "fig11_shapes.sweep.toml"
+    for args, expect in (
+            (("run", sweep, "--no-output", "-q"),
+             f"{sweep}: a sweep file ([sweep] and [[variants]]), not a scene: run it with `seedsim sweep {sweep}`"),
+            (("sweep", scene), f"{scene}: a scene file, not a sweep ([sweep] and [[variants]]): "
+                               f"run it with `seedsim run {scene}`"),
+            (("inspect", scene), f"{scene}: a scene file, not a DXF drawing: inspect its drawing with "
+                                 f"`seedsim inspect {SAMPLES / 'inner_cell_meter_maize.dxf'}`"),
+            (("inspect", sweep), f"{sweep}: a TOML file, not a DXF drawing (inspect reads .dxf drawings)")):
+        r = seedsim(*args)
+        assert r.returncode == 2, r.stderr
+        assert r.stderr.strip() == f"seedsim: error: {expect}", r.stderr
+
+
 def test_the_readme_scene_runs_as_written(tmp_path):
     """The README's scene (section 2) is what a designer copies first: it must run."""
     import re
