@@ -60,10 +60,13 @@ from cadbridge.primitives import (
 )
 from cadbridge.units import resolve_units
 
-__all__ = ["load", "SPLINE_TOL", "DEGENERATE_TOL", "PLANE_TOL"]
+__all__ = ["load", "SPLINE_TOL", "SPLINE_TOL_MIN", "DEGENERATE_TOL", "PLANE_TOL"]
 
 # Default spline flattening tolerance [m]: 1 % of a ~1 mm seed.
 SPLINE_TOL = 1e-5
+#: the finest spline tolerance accepted [m] (0.1 um): finer ones only multiply the segments (a
+#: 1e-12 m tolerance subdivided a sample's splines for minutes)
+SPLINE_TOL_MIN = 1e-7
 # A line, radius or polyline piece shorter than this [m] is degenerate (dropped with a warning).
 DEGENERATE_TOL = 1e-9
 #: a polyline piece whose bulge arc lies within this [m] of its chord is that chord: a bulge of
@@ -114,6 +117,9 @@ def load(path, units: str | None = None, *, spline_tol: float | None = None,
                       ("near_gap_tol", near_gap_tol)):
         if not (val > 0.0 and math.isfinite(val)):
             raise CadError(f"{spath}: {name} must be a positive length in metres, got {val!r}")
+    if spline_tol < SPLINE_TOL_MIN:
+        raise CadError(f"{spath}: spline_tol {spline_tol:g} m is finer than {SPLINE_TOL_MIN:g} m "
+                       f"(0.1 um), which is already far below any seed")
 
     doc, warnings = _read(Path(path), spath)
     insunits = doc.header.get("$INSUNITS")  # None: not in the header (never in R12 files)
@@ -333,6 +339,11 @@ class _Reader:
         return f"{self.spath}: {etype} handle {handle}"
 
     def _add(self, layer: str, prim) -> None:
+        for name, value in vars(prim).items():
+            if isinstance(value, (float, np.ndarray)) and not np.isfinite(value).all():
+                src = prim.source
+                raise CadError(f"{self._where(src.entity, src.handle)}: non-finite {name} "
+                               f"({_one_line(value)}); expected finite coordinates")
         key = layer_key(layer)
         if key not in self.layer_names:
             self.layer_names[key] = self._table_names.get(key, layer)

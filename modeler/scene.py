@@ -108,7 +108,7 @@ class DrawingSpec(Spec):
 
     file: str
     units: Optional[str] = None
-    spline_tol: Optional[Positive] = None
+    spline_tol: Optional[ranged(1e-7)] = None  # cadbridge.SPLINE_TOL_MIN
 
 
 class MaterialSpec(Spec):

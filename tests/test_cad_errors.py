@@ -1,6 +1,7 @@
 """Bad input: every failure is a one-line CadError naming the file (and the entity handle), or a
 warning for a degenerate entity that is skipped. Plus the ezdxf.recover fallback."""
 
+import math
 import os
 import subprocess
 import sys
@@ -114,9 +115,20 @@ def test_only_degenerate_entities_is_an_empty_drawing(tmp_path):
     _raises(save(doc, tmp_path), r"drawing has no geometry")
 
 
+def test_a_non_finite_coordinate_names_its_entity(tmp_path):
+    """A LINE with a NaN end used to pass the reader (inspect printed nan lengths, run failed with
+    a traceback in the compiler); it is now refused with its handle."""
+    doc = new_doc(4)
+    line = doc.modelspace().add_line((0, 0), (10, 0), dxfattribs={"layer": "HOUSING"})
+    line.dxf.start = (math.nan, 0.0, 0.0)
+    _raises(save(doc, tmp_path), rf"LINE handle {line.dxf.handle}: non-finite p0 \(\[nan 0\.\]\); expected finite")
+
+
 def test_bad_tolerances(tmp_path):
     path = save(new_doc(4), tmp_path)
     _raises(path, r"spline_tol must be a positive length in metres", spline_tol=0.0)
+    # a tolerance of 1e-12 m subdivided a sample's splines for minutes: refused, naming the floor
+    _raises(path, r"spline_tol 1e-12 m is finer than 1e-07 m \(0.1 um\)", spline_tol=1e-12)
     _raises(path, r"gap_tol must be a positive length", gap_tol=-1.0)
 
 
