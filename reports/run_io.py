@@ -449,6 +449,11 @@ class RunWriter:
         state, t_c = _load_checkpoint(ckpt_path)
         if t_c is None:
             raise ReportError(f"{ckpt_path}: has no __checkpoint_t__ (not written by RunWriter)")
+        check = RunDir(path)  # a damaged trajectory is named here, before anything is changed
+        try:
+            check._file()
+        finally:
+            check.close()
         self = cls(path, shape=None, kind=None, wall_kind=None, wall_params=None,
                    wall_part=None, part_center=None, sensor_line=None, _reopen=True)
         try:

@@ -67,6 +67,10 @@ def _run_guarded(fn, *args, **kwargs):
     except typer.Exit:
         raise
     except Exception as exc:  # noqa: BLE001 - classified just below
+        if isinstance(exc, OSError) and exc.filename is not None and exc.strerror:
+            # the file system refused a path the user gave (no permission, a file where a folder
+            # is expected, a full disk): the path and the reason, without Python's errno prefix
+            raise _fail(f"{exc.filename}: {exc.strerror}") from None
         if isinstance(exc, _user_errors()):
             raise _fail(_one_line(exc)) from None
         raise
@@ -87,6 +91,12 @@ def _root(
 
 
 # ---------------------------------------------------------------------------------------- inspect
+def _check_png(path: Path, option: str) -> None:
+    """A picture is written as PNG: refuse another name before any work is done."""
+    if path.suffix.lower() != ".png" or path.is_dir():
+        raise _fail(f"{option} {path}: expected the name of a .png file to write")
+
+
 def _not_a_drawing(path: Path) -> str:
     """The one-line error for a TOML file given to ``inspect``, naming the drawing a scene uses."""
     import tomllib
@@ -118,6 +128,8 @@ def inspect(
 
         if drawing.suffix.lower() == ".toml" and drawing.is_file():
             raise _fail(_not_a_drawing(drawing))
+        if png is not None:
+            _check_png(png, "--png")
         dwg = cadbridge.load(drawing, units=units)
         for w in dwg.warnings:
             typer.echo(f"seedsim: warning: {w}", err=True)
@@ -180,6 +192,8 @@ def run(
 
     if resume is None and scene is None:
         raise _fail("give a SCENE file, or --resume RUN_DIR")
+    if no_output and out is not None:
+        raise _fail(f"--no-output and --out {out}: choose one (--no-output keeps nothing)")
     if resume is not None:
         given = [name for name, value in (("a SCENE file", scene is not None), ("--out", out is not None),
                                           ("--duration", duration is not None), ("--seed", seed is not None),
@@ -204,7 +218,10 @@ def run(
             typer.echo(f"run directory kept: {result.run_dir}", err=True)
         raise typer.Exit(EXIT_UNSTABLE)
     if result.status == "interrupted":
-        typer.echo(f"interrupted; resume with: seedsim run --resume {result.run_dir}", err=True)
+        if result.run_dir is None:  # --no-output: nothing was kept to resume
+            typer.echo("interrupted (--no-output: nothing kept)", err=True)
+        else:
+            typer.echo(f"interrupted; resume with: seedsim run --resume {result.run_dir}", err=True)
         raise typer.Exit(EXIT_INTERRUPTED)
     if result.report_interrupted:
         if result.run_dir is not None:
@@ -217,11 +234,16 @@ def run(
 def _parse_size(size: Optional[str]):
     if size is None:
         return None
+    from seedsim.pipeline import MAX_ANIMATION_SIZE
+
     try:
         w, h = size.lower().split("x")
-        return int(w), int(h)
+        w, h = int(w), int(h)
     except ValueError:
         raise _fail(f"--size {size!r}: expected WIDTHxHEIGHT in pixels, e.g. 960x720") from None
+    if not (16 <= w <= MAX_ANIMATION_SIZE[0] and 16 <= h <= MAX_ANIMATION_SIZE[1]):
+        raise _fail(f"--size {w}x{h}: expected 16x16 to {MAX_ANIMATION_SIZE[0]}x{MAX_ANIMATION_SIZE[1]} pixels")
+    return w, h
 
 
 @app.command()
@@ -312,7 +334,7 @@ def sweep(
                                           help="Local worker processes (default: cores)."),
     scheduler: Optional[str] = typer.Option(None, "--scheduler",
                                             help="Dask scheduler address, e.g. tcp://host:8786."),
-    max_steps: Optional[int] = typer.Option(None, "--max-steps", help="Stop each run after N steps."),
+    max_steps: Optional[int] = typer.Option(None, "--max-steps", min=1, help="Stop each run after N steps."),
     no_report: bool = typer.Option(False, "--no-report", help="No per-variant reports."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="Less output."),
 ) -> None:
@@ -402,6 +424,8 @@ def bench_contact(
         raise _fail(f"--mix: expected one of {', '.join(MIXES)}, got {mix!r}")
     if engine and by_family:
         raise _fail("--engine and --families: choose one")
+    if plot is not None:
+        _check_png(plot, "--plot")
 
     def body():
         from seedsim import bench_contact

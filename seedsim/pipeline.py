@@ -215,8 +215,15 @@ def _writer_meta(scene, info, model, scene_path: Path | None, overrides: dict) -
         "model_sha256": model_fingerprint(model),
         "warnings": list(info.get("warnings", ())),
         "report": report_settings(info),
-        "machine": {"cpus": os.cpu_count(), "platform": platform.platform()},
+        "machine": _machine(),
     }
+
+
+def _machine() -> dict:
+    """run.json's "machine" block; ``host`` and ``pid`` name the process writing the run, so that
+    another command can tell a live run from one that stopped (`_being_written`)."""
+    return {"cpus": os.cpu_count(), "platform": platform.platform(), "host": platform.node(),
+            "pid": os.getpid()}
 
 
 def _compile(scene_path: Path, overrides: dict, warn: bool = False):
@@ -245,6 +252,26 @@ def _compile(scene_path: Path, overrides: dict, warn: bool = False):
 def _print_warnings(warnings) -> None:
     for w in warnings:
         print(f"seedsim: warning: {w}", file=sys.stderr)
+
+
+def _being_written(run_dir: Path) -> bool:
+    """True if run.json says "running" and the process it names is alive on this machine (a run
+    killed without a chance to finish its run.json leaves "running" and a dead pid: not live)."""
+    try:
+        meta = json.loads((run_dir / "run.json").read_text(encoding="utf-8"))
+        machine = meta.get("machine") or {}
+        pid = int(machine.get("pid"))
+    except (OSError, ValueError, TypeError, AttributeError):
+        return False
+    if meta.get("status") != "running" or machine.get("host") != platform.node() or pid == os.getpid():
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # alive, another user's
+        return True
+    return True
 
 
 def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=True, quiet=False,
@@ -280,7 +307,9 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
             raise PipelineError(f"{resume}: a resumed run continues its own directory; it cannot be "
                                 f"run in a temporary one (--no-output)")
         run_dir = require_run_dir(resume)
-        meta = json.loads((run_dir / "run.json").read_text())
+        meta = open_run(run_dir).meta  # a damaged run.json is one line, as for report and export
+        if _being_written(run_dir):
+            raise PipelineError(f"{run_dir}: a run is still writing it; stop that run before resuming")
         if meta.get("status") == "finished":
             raise PipelineError(f"{run_dir}: the run has already finished; nothing to resume")
         if not meta.get("scene_file"):
@@ -297,7 +326,7 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
         if resume_state is None:
             raise PipelineError(f"{run_dir}: no checkpoint.npz to resume from")
         writer = RunWriter.reopen(run_dir)
-        writer.update(report=report_settings(info))  # the scene's report settings as they are now
+        writer.update(report=report_settings(info), machine=_machine())  # as they are now; the pid is ours
         _drop_report_files(run_dir)  # they describe the run as it was when it stopped
     else:
         if scene_path is None:
@@ -306,6 +335,12 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
         if not scene_path.exists():
             raise FileNotFoundError(f"{scene_path}: scene file not found")
         scene, model, info = _compile(scene_path, overrides, warn)
+        steps = model.duration / model.dt
+        if max_steps is None and steps > MAX_RUN_STEPS:
+            raise PipelineError(
+                f"{scene.label}: run.duration = {model.duration:g} s at dt = {model.dt:.3g} s is "
+                f"{steps:.2g} steps (more than {MAX_RUN_STEPS:.0e}): a seed size, stiffness or "
+                f"run.dt_safety is likely in the wrong unit; pass --max-steps to run it anyway")
         if not keep:
             tmp_root = Path(tempfile.mkdtemp(prefix="seedsim-run-"))
             run_dir = tmp_root / "run"
@@ -328,6 +363,9 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
                 if run_dir.resolve() in scene_path.resolve().parents:
                     raise PipelineError(f"{run_dir}: holds the scene file {scene_path}; --overwrite "
                                         f"would delete it: choose another --out")
+                if _being_written(run_dir):
+                    raise PipelineError(f"{run_dir}: a run is still writing it; --overwrite would "
+                                        f"destroy its data: stop that run first or choose another --out")
                 shutil.rmtree(run_dir)
         writer = RunWriter(
             run_dir,
@@ -429,7 +467,12 @@ def require_run_dir(path) -> Path:
 
 
 #: animation formats `build_report` writes
+#: a run longer than this many steps is taken for a unit mistake unless --max-steps bounds it: the
+#: samples take 1.5e5-4.3e5 steps for 3 s; 1e9 steps would take weeks
+MAX_RUN_STEPS = 1e9
 ANIMATION_FORMATS = ("mp4", "gif")
+#: the largest animation frame [px] (8K UHD): a frame is held in memory as RGB, 100 MB at this size
+MAX_ANIMATION_SIZE = (7680, 4320)
 
 
 def _drop_report_files(run_dir: Path) -> None:
@@ -459,8 +502,9 @@ def build_report(run_dir, *, formats=None, fps=None, size=None, quiet=True, stan
                                 f"format {bad[0]!r}; expected mp4, gif or both (mp4,gif)")
     if fps is not None and not (fps > 0):
         raise PipelineError(f"--fps {fps}: expected a frame rate > 0")
-    if size is not None and not (size[0] >= 16 and size[1] >= 16):
-        raise PipelineError(f"--size {size[0]}x{size[1]}: expected at least 16x16 pixels")
+    if size is not None and not (16 <= size[0] <= MAX_ANIMATION_SIZE[0] and 16 <= size[1] <= MAX_ANIMATION_SIZE[1]):
+        raise PipelineError(f"--size {size[0]}x{size[1]}: expected 16x16 to "
+                            f"{MAX_ANIMATION_SIZE[0]}x{MAX_ANIMATION_SIZE[1]} pixels")
     kwargs = {}
     if anim_note is not None:
         kwargs["anim_note"] = anim_note

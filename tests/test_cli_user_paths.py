@@ -184,7 +184,11 @@ def test_the_report_standard_comes_from_the_scene_or_the_command(tmp_path):
      "seedsim bench contact: Invalid value for '--pairs': Input should be greater than or equal"),
     (("bench", "speed", "--threads", 0), "seedsim bench speed: Invalid value for '--threads'"),
     (("inspect",), "seedsim inspect: Missing argument 'drawing'"),
+    (("sweep", "x.sweep.toml", "--max-steps", 0),
+     "seedsim sweep: Invalid value for '--max-steps': Input should be greater than or equal to 1"),
+    (("report", "x", "--size", "100000x100000"), "--size 100000x100000: expected 16x16 to 7680x4320 pixels"),
     (("run", "--bogus"), "seedsim run: No such option: --bogus"),
+    (("run", "x.toml", "--no-output", "-o", "r"), "--no-output and --out r: choose one (--no-output keeps nothing)"),
     (("nosuchcommand",), "seedsim: No such command 'nosuchcommand'"),
 ])
 def test_command_line_mistakes_are_one_line(args, expect):
@@ -229,6 +233,98 @@ def test_a_file_given_to_the_wrong_command_names_the_right_one():
         r = seedsim(*args)
         assert r.returncode == 2, r.stderr
         assert r.stderr.strip() == f"seedsim: error: {expect}", r.stderr
+
+
+def test_paths_the_file_system_refuses_are_one_line(tmp_path):
+    """An --out below a file, a picture name that is not a .png and an absurd animation size were
+    tracebacks (NotADirectoryError with its errno, matplotlib's format list, std::bad_alloc)."""
+    (tmp_path / "afile").write_text("x")
+    cases = (
+        (("run", tiny_scene(tmp_path), "-q", "--no-report", "-o", tmp_path / "afile" / "run"),
+         f"{tmp_path / 'afile' / 'run'}: Not a directory"),
+        (("inspect", DXF, "--png", tmp_path / "meter.jpgg"),
+         f"--png {tmp_path / 'meter.jpgg'}: expected the name of a .png file to write"),
+        (("inspect", DXF, "--png", tmp_path / "meter"),
+         f"--png {tmp_path / 'meter'}: expected the name of a .png file to write"),
+        (("bench", "contact", "--pairs", 4, "--plot", tmp_path / "t.foo"),
+         f"--plot {tmp_path / 't.foo'}: expected the name of a .png file to write"),
+    )
+    for args, expect in cases:
+        r = seedsim(*args)
+        assert r.returncode == 2, r.stderr
+        assert r.stderr.strip() == f"seedsim: error: {expect}", r.stderr
+    assert not (tmp_path / "meter.jpgg").exists() and not (tmp_path / "meter.png").exists()
+
+
+def test_a_run_of_absurdly_many_steps_is_taken_for_a_unit_mistake(tmp_path):
+    """A seed size typed 1e-9 instead of 1e-3, or dt_safety 1e-9, made dt ~1e-12 s: a run of 1e11+
+    steps whose progress bar showed only -:--:--. Refused unless --max-steps bounds it."""
+    scene = tiny_scene(tmp_path, duration=3.0)
+    r = seedsim("run", scene, "-q", "--no-output", "--set", "run.dt_safety=1e-9")
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"seedsim: error: {scene}: run.duration = 3 s at dt = "), r.stderr
+    assert "(more than 1e+09): a seed size, stiffness or run.dt_safety is likely in the wrong unit" in lines[0]
+    r = seedsim("run", scene, "-q", "--no-output", "--no-report", "--set", "run.dt_safety=1e-9", "--max-steps", 3)
+    assert r.returncode == 0, r.stderr
+
+
+def test_a_damaged_run_is_named_by_resume_before_anything_changes(tmp_path):
+    """`run --resume` on a cut-off run.json, a run.json that is not an object, or an empty
+    trajectory.h5 gave tracebacks (and the last rewrote the trajectory as a new, empty file)."""
+    import shutil
+
+    base = tmp_path / "base"
+    r = seedsim("run", tiny_scene(tmp_path), "-q", "--no-report", "-o", base, "--max-steps", 20)
+    assert r.returncode == 0, r.stderr
+    meta = json.loads((base / "run.json").read_text())
+    meta["status"] = "interrupted"  # as a run stopped by Ctrl-C leaves it
+    (base / "run.json").write_text(json.dumps(meta))
+    damage = {
+        "cut": ("run.json", '{"format": "seedsim-run", ', "run.json: corrupt JSON (Expecting property name"),
+        "list": ("run.json", "[]", "run.json: expected a JSON object, got list"),
+        "empty": ("trajectory.h5", "", "trajectory.h5: unreadable HDF5 file"),
+    }
+    for name, (file, text, expect) in damage.items():
+        d = tmp_path / name
+        shutil.copytree(base, d)
+        (d / file).write_text(text)
+        r = seedsim("run", "--resume", d, "-q", "--no-report")
+        assert r.returncode == 2, r.stderr
+        lines = r.stderr.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith(f"seedsim: error: {d / file.split('/')[0]}"), r.stderr
+        assert expect in lines[0], r.stderr
+        assert (d / file).read_text() == text  # nothing rewritten
+
+
+def test_a_live_run_is_neither_overwritten_nor_resumed(tmp_path):
+    """`run --overwrite` on the directory of a run still writing it replaced its files under it
+    (exit 0; the live run's frames were lost). A run directory whose run.json says "running" for
+    a live process is now refused; once that process is gone, the same command replaces it."""
+    import subprocess
+    import sys
+
+    scene = tiny_scene(tmp_path)
+    out = tmp_path / "live"
+    r = seedsim("run", scene, "-q", "--no-report", "-o", out, "--max-steps", 20)
+    assert r.returncode == 0, r.stderr
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["machine"]["pid"] > 0 and meta["machine"]["host"]
+    writer = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(120)"])
+    try:
+        meta["status"] = "running"
+        meta["machine"]["pid"] = writer.pid  # a live process holds the run, as `seedsim run` does
+        (out / "run.json").write_text(json.dumps(meta))
+        for args in (("run", scene, "-o", out, "--overwrite"), ("run", "--resume", out)):
+            r = seedsim(*args, "-q", "--no-report", "--max-steps", 5)
+            assert r.returncode == 2, r.stderr
+            assert r.stderr.strip().startswith(f"seedsim: error: {out}: a run is still writing it"), r.stderr
+        assert json.loads((out / "run.json").read_text())["machine"]["pid"] == writer.pid
+    finally:
+        writer.kill()
+        writer.wait()
+    r = seedsim("run", scene, "-o", out, "--overwrite", "-q", "--no-report", "--max-steps", 5)
+    assert r.returncode == 0, r.stderr  # the writer is gone: a stale "running" is replaced
 
 
 def test_the_readme_scene_runs_as_written(tmp_path):
