@@ -466,10 +466,10 @@ def require_run_dir(path) -> Path:
     return run_dir
 
 
-#: animation formats `build_report` writes
 #: a run longer than this many steps is taken for a unit mistake unless --max-steps bounds it: the
 #: samples take 1.5e5-4.3e5 steps for 3 s; 1e9 steps would take weeks
 MAX_RUN_STEPS = 1e9
+#: animation formats `build_report` writes
 ANIMATION_FORMATS = ("mp4", "gif")
 #: the largest animation frame [px] (8K UHD): a frame is held in memory as RGB, 100 MB at this size
 MAX_ANIMATION_SIZE = (7680, 4320)
