@@ -220,6 +220,7 @@ def write_report(
     standard: str | None = None,
     color_by: str = "speed",
     anim_note: str | None = None,
+    problems: list | None = None,
 ) -> Path:
     """Make stats.json, the plots, the animations and `report.html` in the run directory.
 
@@ -233,6 +234,8 @@ def write_report(
         color_by: "speed" or "kind".
         anim_note: what the animation section says when no animation is made (default
             "no animation requested"), e.g. why it was skipped.
+        problems: if a list, the one-line reasons of the parts not built (statistics, animation)
+            are appended to it, for a caller to show beside the page that holds them.
     Returns:
         the path of report.html.
     Raises:
@@ -265,6 +268,9 @@ def write_report(
                                      stride=stride, max_frames=max_frames, color_by=color_by)
         except ReportError as exc:
             anim_error = str(exc)
+    if problems is not None:
+        problems.extend(f"{what} not built: {' '.join(err.split())}"
+                        for what, err in (("statistics", stats_error), ("animation", anim_error)) if err)
 
     title = f"seedsim report — {run.name}"
     parts = [f"<h1>{esc(title)}</h1>"]

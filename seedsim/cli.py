@@ -262,8 +262,11 @@ def report(
     from seedsim import pipeline
 
     fmts = None if formats is None else tuple(f.strip() for f in formats.split(",") if f.strip())
+    problems: list = []
     path = _run_guarded(pipeline.build_report, run_dir, formats=fmts, fps=fps,
-                        size=_parse_size(size), standard=standard)
+                        size=_parse_size(size), standard=standard, problems=problems)
+    for p in problems:  # the page says it too; a damaged file should not pass unseen
+        typer.echo(f"seedsim: warning: report: {p}", err=True)
     typer.echo(f"report: {path}")
 
 

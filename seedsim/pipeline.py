@@ -490,8 +490,9 @@ def _drop_report_files(run_dir: Path) -> None:
 
 
 def build_report(run_dir, *, formats=None, fps=None, size=None, quiet=True, standard=None,
-                 anim_note=None) -> Path:
-    """Statistics, plots, animations and report.html from a run directory alone."""
+                 anim_note=None, problems=None) -> Path:
+    """Statistics, plots, animations and report.html from a run directory alone; ``problems``
+    (a list) receives the reasons of the parts not built (`reports.html.write_report`)."""
     from reports.html import write_report
 
     run_dir = require_run_dir(run_dir)
@@ -518,4 +519,4 @@ def build_report(run_dir, *, formats=None, fps=None, size=None, quiet=True, stan
         kwargs["fps"] = fps
     if size is not None:
         kwargs["size"] = size
-    return Path(write_report(run_dir, **kwargs))
+    return Path(write_report(run_dir, problems=problems, **kwargs))

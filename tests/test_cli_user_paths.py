@@ -271,7 +271,8 @@ def test_a_run_of_absurdly_many_steps_is_taken_for_a_unit_mistake(tmp_path):
 
 def test_a_damaged_run_is_named_by_resume_before_anything_changes(tmp_path):
     """`run --resume` on a cut-off run.json, a run.json that is not an object, or an empty
-    trajectory.h5 gave tracebacks (and the last rewrote the trajectory as a new, empty file)."""
+    trajectory.h5 gave tracebacks (and the last rewrote the trajectory as a new, empty file);
+    `report` on the last exited 0 with nothing on stderr."""
     import shutil
 
     base = tmp_path / "base"
@@ -295,6 +296,14 @@ def test_a_damaged_run_is_named_by_resume_before_anything_changes(tmp_path):
         assert len(lines) == 1 and lines[0].startswith(f"seedsim: error: {d / file.split('/')[0]}"), r.stderr
         assert expect in lines[0], r.stderr
         assert (d / file).read_text() == text  # nothing rewritten
+    # `report` still builds the page around a damaged trajectory (it says what is missing), but
+    # no longer in silence: one warning per part it could not build
+    r = seedsim("report", tmp_path / "empty", "--formats", "gif")
+    assert r.returncode == 0, r.stderr
+    warned = r.stderr.strip().splitlines()
+    assert [w.split(": ")[3] for w in warned] == ["statistics not built", "animation not built"], r.stderr
+    assert all(w.startswith("seedsim: warning: report: ") and "trajectory.h5: unreadable HDF5 file" in w
+               for w in warned), r.stderr
 
 
 def test_a_live_run_is_neither_overwritten_nor_resumed(tmp_path):
