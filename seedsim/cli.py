@@ -234,16 +234,11 @@ def run(
 def _parse_size(size: Optional[str]):
     if size is None:
         return None
-    from seedsim.pipeline import MAX_ANIMATION_SIZE
-
     try:
         w, h = size.lower().split("x")
-        w, h = int(w), int(h)
+        return int(w), int(h)  # the bounds: `pipeline.build_report`
     except ValueError:
         raise _fail(f"--size {size!r}: expected WIDTHxHEIGHT in pixels, e.g. 960x720") from None
-    if not (16 <= w <= MAX_ANIMATION_SIZE[0] and 16 <= h <= MAX_ANIMATION_SIZE[1]):
-        raise _fail(f"--size {w}x{h}: expected 16x16 to {MAX_ANIMATION_SIZE[0]}x{MAX_ANIMATION_SIZE[1]} pixels")
-    return w, h
 
 
 @app.command()

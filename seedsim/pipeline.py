@@ -10,7 +10,6 @@ interrupted run from its last checkpoint to the same result as an uninterrupted 
 from __future__ import annotations
 
 import hashlib
-import json
 import os
 import platform
 import shutil
@@ -257,11 +256,14 @@ def _print_warnings(warnings) -> None:
 def _being_written(run_dir: Path) -> bool:
     """True if run.json says "running" and the process it names is alive on this machine (a run
     killed without a chance to finish its run.json leaves "running" and a dead pid: not live)."""
+    from reports import ReportError
+    from reports.run_io import open_run
+
     try:
-        meta = json.loads((run_dir / "run.json").read_text(encoding="utf-8"))
+        meta = open_run(run_dir).meta
         machine = meta.get("machine") or {}
         pid = int(machine.get("pid"))
-    except (OSError, ValueError, TypeError, AttributeError):
+    except (ReportError, ValueError, TypeError, AttributeError):
         return False
     if meta.get("status") != "running" or machine.get("host") != platform.node() or pid == os.getpid():
         return False
@@ -495,7 +497,6 @@ def build_report(run_dir, *, formats=None, fps=None, size=None, quiet=True, stan
     (a list) receives the reasons of the parts not built (`reports.html.write_report`)."""
     from reports.html import write_report
 
-    run_dir = require_run_dir(run_dir)
     if formats is not None:
         bad = [f for f in formats if str(f).lower() not in ANIMATION_FORMATS]
         if bad:
@@ -506,6 +507,7 @@ def build_report(run_dir, *, formats=None, fps=None, size=None, quiet=True, stan
     if size is not None and not (16 <= size[0] <= MAX_ANIMATION_SIZE[0] and 16 <= size[1] <= MAX_ANIMATION_SIZE[1]):
         raise PipelineError(f"--size {size[0]}x{size[1]}: expected 16x16 to "
                             f"{MAX_ANIMATION_SIZE[0]}x{MAX_ANIMATION_SIZE[1]} pixels")
+    run_dir = require_run_dir(run_dir)  # after the options: a wrong option is named first
     kwargs = {}
     if anim_note is not None:
         kwargs["anim_note"] = anim_note
