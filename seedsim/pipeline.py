@@ -312,7 +312,7 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
         meta = open_run(run_dir).meta  # a damaged run.json is one line, as for report and export
         if _being_written(run_dir):
             raise PipelineError(f"{run_dir}: a run is still writing it; stop that run before resuming")
-        if meta.get("status") == "finished":
+        if meta.get("status") == "finished" and not stopped_early(meta):
             raise PipelineError(f"{run_dir}: the run has already finished; nothing to resume")
         if not meta.get("scene_file"):
             raise PipelineError(f"{run_dir}/run.json: no scene_file recorded; cannot resume")
@@ -457,6 +457,16 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
         print(f"{len(jams)} seed(s) jammed and taken out (run.json \"jams\"); first: "
               f"{jams[0]['message']}")
     return outcome
+
+
+def stopped_early(meta: dict) -> bool:
+    """Whether a run that says ``finished`` stopped before its duration (at --max-steps): its
+    checkpoint is at the stop, so --resume continues it to the end."""
+    try:
+        return float(meta.get("t_end") or 0.0) < (float(meta.get("duration") or 0.0)
+                                                  - 0.5 * float(meta.get("dt") or 0.0))
+    except (TypeError, ValueError):
+        return False
 
 
 def require_run_dir(path) -> Path:

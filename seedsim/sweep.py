@@ -414,8 +414,7 @@ def _run_variant(base: str, variant: Variant, run_dir: str, max_steps=None, repo
             meta = json.loads(status_file.read_text())
             status = meta.get("status")
             # a run cut short by an earlier --max-steps is not the result this call asks for
-            early = (float(meta.get("t_end") or 0.0)
-                     < float(meta.get("duration") or 0.0) - 0.5 * float(meta.get("dt") or 0.0))
+            early = pipeline.stopped_early(meta)
             if status == "finished" and early and (max_steps is None
                                                    or int(meta.get("steps") or 0) < max_steps):
                 why = (f"it stopped at t = {float(meta.get('t_end') or 0.0):.6g} s (an earlier "

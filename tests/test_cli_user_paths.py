@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from test_cli_pipeline import SAMPLES, seedsim, tiny_scene
@@ -393,3 +394,28 @@ def test_nothing_of_the_users_is_ever_deleted(tmp_path):
     r = seedsim("run", scene, "--no-output", "-q", "--no-report")
     assert r.returncode == 0, r.stderr
     assert (runs / "my_notes.txt").exists() and (run / "run.json").exists()
+
+
+def test_a_run_stopped_by_max_steps_resumes_to_the_full_run(tmp_path):
+    """A run cut short by --max-steps says "finished" (its steps were all asked for), but its
+    checkpoint is at the stop: `run --resume` continued nothing ("already finished"). It now runs
+    on to the duration, to the result of the run made in one go; a run at its end is still refused."""
+    from test_cli_pipeline import _final_state
+
+    scene = tiny_scene(tmp_path, count=8, duration=0.01)
+    ref, cut = tmp_path / "ref", tmp_path / "cut"
+    assert seedsim("run", scene, "-o", ref, "-q", "--no-report").returncode == 0
+    r = seedsim("run", scene, "-o", cut, "-q", "--no-report", "--max-steps", 50)
+    assert r.returncode == 0, r.stderr
+    assert json.loads((cut / "run.json").read_text())["steps"] == 50
+    r = seedsim("run", "--resume", cut, "-q", "--no-report")
+    assert r.returncode == 0, r.stderr
+    meta, full = (json.loads((d / "run.json").read_text()) for d in (cut, ref))
+    assert meta["status"] == "finished" and meta["segments"] == 2
+    assert meta["steps"] == full["steps"] and meta["t_end"] == full["t_end"]
+    a, _ = _final_state(ref)
+    b, _ = _final_state(cut)
+    for k in a:
+        np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+    r = seedsim("run", "--resume", cut, "-q", "--no-report")
+    assert r.returncode == 2 and "already finished; nothing to resume" in r.stderr, r.stderr
