@@ -8,7 +8,8 @@ What it does, in order:
        is kept once (exact copies here, overlaps in `modeler.overlaps`), each named in a warning;
     3. parts: motion knot tables (`modeler.motion`), padded to a common K by repeating the last
        knot; rotation centre given or detected ("auto"); a part whose walls move faster than
-       WALL_SPEED_MAX (3000 rpm typed for 30) is named in a warning;
+       WALL_SPEED_MAX (3000 rpm typed for 30) is named in a warning, one faster than SPEED_LIMIT
+       refused (as a feed's velocity and gravity beyond GRAVITY_LIMIT: a unit mistake);
     4. seeds: placed by the feeds (`modeler.feeds`), masses m = ρ·t·area and inertias I = ρ·t·J
        from `solver.shapes`;
     5. the (M, M) pair tables, resolving kn "auto" / "elastic" (`modeler.materials`);
@@ -142,6 +143,11 @@ SCALE_MIN_SEEDS = 4.0
 #: A moving part whose walls move faster than this [m/s] is named (a seed meter's cell wheel runs
 #: at 10-60 r/min, its rim well under 2 m/s)
 WALL_SPEED_MAX = 5.0
+#: A part or feed faster than this [m/s] is refused: ten times any seed meter's, as mm/s typed as
+#: m/s gives (a seed flung at 1000 m/s leaves through the walls and the run still "finishes")
+SPEED_LIMIT = 50.0
+#: Gravity above this [m/s^2] (~100 g) is refused: mm/s^2 typed as m/s^2
+GRAVITY_LIMIT = 1000.0
 
 
 def _scale_warnings(scene: Scene, prims) -> list:
@@ -164,11 +170,15 @@ def _scale_warnings(scene: Scene, prims) -> list:
     return []
 
 
-def _speed_warnings(scene: Scene, label: str, prims_by_part: dict, part_center, part_omega, part_vel) -> list:
+def _speed_warnings(scene: Scene, label: str, prims_by_part: dict, part_center, part_omega, part_vel,
+                    drawing_scale_wrong: bool = False) -> list:
     """A speed typed in the wrong unit or with a digit too many (3000 rpm for 30) runs, slowly and
     with seeds flung off or through the walls. Name a part whose walls move faster than
-    WALL_SPEED_MAX at any knot: the farthest wall point from the rotation centre times the largest
-    |omega|, or the largest translation speed."""
+    WALL_SPEED_MAX at any knot (the farthest wall point from the rotation centre times the largest
+    |omega|, or the largest translation speed), and a feed that throws its seeds in faster. A speed
+    above SPEED_LIMIT, or gravity above GRAVITY_LIMIT, is a unit mistake (mm/s typed as m/s): a
+    SceneError naming the key, except a part's speed in a drawing whose extent says it was read in
+    the wrong unit (``drawing_scale_wrong``): that one is the warning, and the scale is named."""
     out = []
     for p, (pname, pspec) in enumerate(scene.spec.parts.items()):
         kind = pspec.motion.kind
@@ -176,17 +186,35 @@ def _speed_warnings(scene: Scene, label: str, prims_by_part: dict, part_center, 
             w = float(np.abs(part_omega[p]).max())
             pts = np.vstack([prim.sample(1e-6) for prim in prims_by_part[pname]])
             r = float(np.hypot(*(pts - part_center[p]).T).max())
-            if w * r > WALL_SPEED_MAX:
-                out.append(f"{label}: parts.{pname}.motion: its walls move at up to {w * r:.3g} m/s "
-                           f"({w * 60.0 / (2.0 * math.pi):.4g} r/min at {r * 1e3:.4g} mm from the "
-                           f"centre); a seed meter's walls move well under {WALL_SPEED_MAX:g} m/s: check the "
-                           f"speed (rpm is revolutions per minute) and the centre")
+            v = w * r
+            what = (f"its walls move at up to {v:.3g} m/s ({w * 60.0 / (2.0 * math.pi):.4g} r/min at "
+                    f"{r * 1e3:.4g} mm from the centre)")
+            check = "check the speed (rpm is revolutions per minute) and the centre"
         elif kind == "translate":
             v = float(np.hypot(part_vel[p, :, 0], part_vel[p, :, 1]).max())
-            if v > WALL_SPEED_MAX:
-                out.append(f"{label}: parts.{pname}.motion: it moves at up to {v:.3g} m/s; a seed "
-                           f"meter's parts move well under {WALL_SPEED_MAX:g} m/s: check the velocity "
-                           f"(m/s)")
+            what, check = f"it moves at up to {v:.3g} m/s", "check the velocity (m/s)"
+        else:
+            continue
+        if v > SPEED_LIMIT and not drawing_scale_wrong:
+            raise SceneError(f"{label}: parts.{pname}.motion: {what}; a seed meter's walls move at a "
+                             f"few m/s at most, and above {SPEED_LIMIT:g} m/s a unit is wrong: {check}")
+        if v > WALL_SPEED_MAX:
+            out.append(f"{label}: parts.{pname}.motion: {what}; a seed meter's walls move well under "
+                       f"{WALL_SPEED_MAX:g} m/s: {check}")
+    for k, feed in enumerate(scene.spec.feeds):
+        v = math.hypot(*feed.velocity)
+        if v > SPEED_LIMIT:
+            raise SceneError(f"{label}: feeds[{k}].velocity: {v:.4g} m/s; seeds enter a meter at a "
+                             f"few m/s at most, and above {SPEED_LIMIT:g} m/s a unit is wrong "
+                             f"(the velocity is in m/s)")
+        if v > WALL_SPEED_MAX:
+            out.append(f"{label}: feeds[{k}].velocity: {v:.4g} m/s; seeds enter a meter well under "
+                       f"{WALL_SPEED_MAX:g} m/s: check the velocity (m/s)")
+    g = math.hypot(*scene.spec.run.gravity)
+    if g > GRAVITY_LIMIT:
+        raise SceneError(f"{label}: run.gravity: {g:.4g} m/s^2 ({g / 9.81:.3g} g); above "
+                         f"{GRAVITY_LIMIT:g} m/s^2 a unit is wrong (gravity is in m/s^2: "
+                         f"[0.0, -9.81])")
     return out
 
 
@@ -500,6 +528,8 @@ def compile_scene(scene: Scene):
     wall_kind, wall_params, wall_part, wall_material, prims_by_part, duplicates = _walls(scene, mat_index)
     part_motion, part_center, part_t, part_omega, part_vel = _parts(scene, prims_by_part)
 
+    all_prims = [p for prims in prims_by_part.values() for p in prims]
+    scale = _scale_warnings(scene, all_prims)
     hidden = getattr(scene.drawing, "hidden_layers", {})
     used = {n for names in scene.part_layers.values() for n in names}
     warnings = (list(scene.drawing.warnings)
@@ -507,7 +537,8 @@ def compile_scene(scene: Scene):
                    f"are in the model" for n in sorted(used) if n in hidden]
                 + _region_wall_warnings(scene, label)
                 + _part_gap_warnings(scene, label) + duplicates
-                + _speed_warnings(scene, label, prims_by_part, part_center, part_omega, part_vel))
+                + _speed_warnings(scene, label, prims_by_part, part_center, part_omega, part_vel,
+                                  drawing_scale_wrong=bool(scale)))
     # domain (before the feeds: a region outside it is the mistake to name, not its capacity)
     every = [p for layer in scene.drawing.layers.values() for p in layer_primitives(layer)]
     if spec.domain.box is not None:
@@ -522,8 +553,6 @@ def compile_scene(scene: Scene):
             raise SceneError(f"{label}: feeds[{k}].region: [{rx0:.4g}, {ry0:.4g}, {rx1:.4g}, "
                              f"{ry1:.4g}] m lies outside the domain box "
                              f"{[round(float(v), 6) for v in domain]} (lengths are in metres)")
-    all_prims = [p for prims in prims_by_part.values() for p in prims]
-    scale = _scale_warnings(scene, all_prims)
     warnings += [f"{label}: {w}" for w in scale]
     try:
         placed = place_feeds(spec.feeds, scene.seeds, kind_index, scene.drawing,

@@ -456,6 +456,10 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
     if jams and not quiet:
         print(f"{len(jams)} seed(s) jammed and taken out (run.json \"jams\"); first: "
               f"{jams[0]['message']}")
+    left = int(outcome.counters.get("left_domain", 0))
+    if left and not quiet:  # a closed meter loses none: a gap in the walls, or seeds flung out
+        print(f"{left} of {int(outcome.counters.get('born', 0))} seed(s) left the domain without "
+              f"being counted (run.json counters.left_domain): a gap in the walls, or seeds too fast")
     return outcome
 
 

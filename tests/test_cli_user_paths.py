@@ -419,3 +419,17 @@ def test_a_run_stopped_by_max_steps_resumes_to_the_full_run(tmp_path):
         np.testing.assert_array_equal(a[k], b[k], err_msg=k)
     r = seedsim("run", "--resume", cut, "-q", "--no-report")
     assert r.returncode == 2 and "already finished; nothing to resume" in r.stderr, r.stderr
+
+
+def test_seeds_that_leave_the_domain_are_named_after_the_run(tmp_path):
+    """Seeds lost through a gap in the walls (here: a domain box cut off below the hopper, seeds
+    thrown down into it) left the run without a word; the summary now counts them."""
+    out = tmp_path / "leak"
+    r = seedsim("run", tiny_scene(tmp_path, count=8, duration=0.01), "-o", out, "--no-report",
+                "--set", "domain.box=[-0.15,0.07,0.15,0.39]", "--set", "feeds.0.velocity=[0.0,-3.0]")
+    assert r.returncode == 0, r.stderr
+    counters = json.loads((out / "run.json").read_text())["counters"]
+    assert counters["left_domain"] > 0
+    said = [ln for ln in r.stdout.splitlines() if "left the domain" in ln]
+    assert said == [f"{counters['left_domain']} of 8 seed(s) left the domain without being counted "
+                    "(run.json counters.left_domain): a gap in the walls, or seeds too fast"], r.stdout

@@ -617,3 +617,28 @@ def test_a_wheel_speed_a_seed_meter_never_runs_is_named(tmp_path, motion, says):
     far = max(float(np.hypot(*(row[:2] - c)) + row[2]) if k == WALL_ARC else
               float(max(np.hypot(*(row[:2] - c)), np.hypot(*(row[2:4] - c)))) for k, row in zip(kind, par))
     assert f"{rpm * 2 * math.pi / 60 * far:.3g} m/s ({rpm:.4g} r/min at {far * 1e3:.4g} mm" in told[0], told
+
+
+@pytest.mark.parametrize("override, key, says", [
+    ({"feeds.0.velocity": [0.0, -1000.0]}, "feeds[0].velocity", "1000 m/s; seeds enter a meter"),
+    ({"run.gravity": [0.0, -9810.0]}, "run.gravity", "9810 m/s^2 (1e+03 g); above 1000 m/s^2"),
+    ({"parts.wheel.motion.rpm": 30000.0}, "parts.wheel.motion", "its walls move at up to"),
+    ({"parts.wheel.motion.kind": "translate", "parts.wheel.motion.rpm": None,
+      "parts.wheel.motion.velocity": [0.0, 120.0]}, "parts.wheel.motion", "it moves at up to 120 m/s"),
+])
+def test_a_speed_in_the_wrong_unit_is_refused(tmp_path, override, key, says):
+    """A feed velocity of -1000 m/s (mm/s typed as m/s) ran to "finished", seeds flung out of the
+    domain through the walls; gravity of -9810 likewise. Beyond SPEED_LIMIT or GRAVITY_LIMIT the
+    scene is refused, naming the key; just past the warning level (7 m/s) it runs with a warning."""
+    from modeler.compile import SPEED_LIMIT
+
+    with pytest.raises(SceneError) as err:
+        compiled(tmp_path, overrides=override)
+    msg = str(err.value)
+    assert f": {key}: " in msg and says in msg and "\n" not in msg, msg
+    if key == "feeds[0].velocity":
+        assert f"above {SPEED_LIMIT:g} m/s a unit is wrong" in msg
+        (tmp_path / "slow").mkdir()
+        _, info = compiled(tmp_path / "slow", overrides={"feeds.0.velocity": [0.0, -7.0]})
+        told = [w for w in info.warnings if "feeds[0].velocity" in w]
+        assert len(told) == 1 and "7 m/s; seeds enter a meter well under 5 m/s" in told[0], told
