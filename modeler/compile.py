@@ -170,16 +170,17 @@ def _scale_warnings(scene: Scene, prims) -> list:
     return []
 
 
-def _speed_warnings(scene: Scene, label: str, prims_by_part: dict, part_center, part_omega, part_vel,
-                    drawing_scale_wrong: bool = False) -> list:
+def _speed_warnings(scene: Scene, label: str, prims_by_part: dict, part_center, part_omega,
+                    part_vel) -> tuple[list, str | None]:
     """A speed typed in the wrong unit or with a digit too many (3000 rpm for 30) runs, slowly and
     with seeds flung off or through the walls. Name a part whose walls move faster than
     WALL_SPEED_MAX at any knot (the farthest wall point from the rotation centre times the largest
     |omega|, or the largest translation speed), and a feed that throws its seeds in faster. A speed
-    above SPEED_LIMIT, or gravity above GRAVITY_LIMIT, is a unit mistake (mm/s typed as m/s): a
-    SceneError naming the key, except a part's speed in a drawing whose extent says it was read in
-    the wrong unit (``drawing_scale_wrong``): that one is the warning, and the scale is named."""
-    out = []
+    above SPEED_LIMIT, or gravity above GRAVITY_LIMIT, is a unit mistake (mm/s typed as m/s):
+    returned as the refusal (the first; None if none), a SceneError message naming the key, that
+    the caller raises once the feeds are placed (a drawing read in the wrong unit is named there
+    first, by its feed region)."""
+    out, refusal = [], []
     for p, (pname, pspec) in enumerate(scene.spec.parts.items()):
         kind = pspec.motion.kind
         if kind == "rotate" and prims_by_part[pname]:
@@ -195,27 +196,27 @@ def _speed_warnings(scene: Scene, label: str, prims_by_part: dict, part_center, 
             what, check = f"it moves at up to {v:.3g} m/s", "check the velocity (m/s)"
         else:
             continue
-        if v > SPEED_LIMIT and not drawing_scale_wrong:
-            raise SceneError(f"{label}: parts.{pname}.motion: {what}; a seed meter's walls move at a "
-                             f"few m/s at most, and above {SPEED_LIMIT:g} m/s a unit is wrong: {check}")
-        if v > WALL_SPEED_MAX:
+        if v > SPEED_LIMIT:
+            refusal.append(f"{label}: parts.{pname}.motion: {what}; a seed meter's walls move at a "
+                           f"few m/s at most, and above {SPEED_LIMIT:g} m/s a unit is wrong: {check}")
+        elif v > WALL_SPEED_MAX:
             out.append(f"{label}: parts.{pname}.motion: {what}; a seed meter's walls move well under "
                        f"{WALL_SPEED_MAX:g} m/s: {check}")
     for k, feed in enumerate(scene.spec.feeds):
         v = math.hypot(*feed.velocity)
         if v > SPEED_LIMIT:
-            raise SceneError(f"{label}: feeds[{k}].velocity: {v:.4g} m/s; seeds enter a meter at a "
-                             f"few m/s at most, and above {SPEED_LIMIT:g} m/s a unit is wrong "
-                             f"(the velocity is in m/s)")
-        if v > WALL_SPEED_MAX:
+            refusal.append(f"{label}: feeds[{k}].velocity: {v:.4g} m/s; seeds enter a meter at a "
+                           f"few m/s at most, and above {SPEED_LIMIT:g} m/s a unit is wrong "
+                           f"(the velocity is in m/s)")
+        elif v > WALL_SPEED_MAX:
             out.append(f"{label}: feeds[{k}].velocity: {v:.4g} m/s; seeds enter a meter well under "
                        f"{WALL_SPEED_MAX:g} m/s: check the velocity (m/s)")
     g = math.hypot(*scene.spec.run.gravity)
     if g > GRAVITY_LIMIT:
-        raise SceneError(f"{label}: run.gravity: {g:.4g} m/s^2 ({g / 9.81:.3g} g); above "
-                         f"{GRAVITY_LIMIT:g} m/s^2 a unit is wrong (gravity is in m/s^2: "
-                         f"[0.0, -9.81])")
-    return out
+        refusal.append(f"{label}: run.gravity: {g:.4g} m/s^2 ({g / 9.81:.3g} g); above "
+                       f"{GRAVITY_LIMIT:g} m/s^2 a unit is wrong (gravity is in m/s^2: "
+                       f"[0.0, -9.81])")
+    return out, (refusal[0] if refusal else None)
 
 
 def _feed_across_loop_warnings(scene: Scene, label: str, pos, feed_of=None) -> list:
@@ -497,7 +498,8 @@ def compile_scene(scene: Scene):
 
     Raises:
         SceneError: a feed region that cannot hold its seeds, an undetectable rotation centre or cell
-            count, seeds outside the domain, an explicit dt above the stable limit, an unknown method.
+            count, seeds outside the domain, an explicit dt above the stable limit, an unknown method,
+            a speed or gravity in the wrong unit (`SPEED_LIMIT`, `GRAVITY_LIMIT`).
     """
     from solver.model import Model
     from solver.shapes import area, bounding_radius, polar_moment
@@ -536,9 +538,10 @@ def compile_scene(scene: Scene):
                 + [f"{label}: layer {n} is {hidden[n]} in the drawing; the scene maps it, so its walls "
                    f"are in the model" for n in sorted(used) if n in hidden]
                 + _region_wall_warnings(scene, label)
-                + _part_gap_warnings(scene, label) + duplicates
-                + _speed_warnings(scene, label, prims_by_part, part_center, part_omega, part_vel,
-                                  drawing_scale_wrong=bool(scale)))
+                + _part_gap_warnings(scene, label) + duplicates)
+    speed_warnings, speed_refusal = _speed_warnings(scene, label, prims_by_part, part_center,
+                                                    part_omega, part_vel)
+    warnings += speed_warnings
     # domain (before the feeds: a region outside it is the mistake to name, not its capacity)
     every = [p for layer in scene.drawing.layers.values() for p in layer_primitives(layer)]
     if spec.domain.box is not None:
@@ -561,6 +564,8 @@ def compile_scene(scene: Scene):
         if scale and "check the drawing's unit" not in str(exc):  # a region too small: say why
             raise SceneError(f"{exc}; {scale[0]}") from None
         raise
+    if speed_refusal is not None:  # with the drawing's extent, if that says its unit is wrong
+        raise SceneError(speed_refusal + (f"; {scale[0]}" if scale else ""))
     warnings += _feed_across_loop_warnings(scene, label, placed.pos, getattr(placed, "feed", None))
     n = len(placed.kind)
     density = np.array([scene.materials[scene.seeds[kind_names[k]].material].density

@@ -27,7 +27,8 @@ needs replicates. The comparison then gives each variant's mean and spread over 
 Variants run on local processes (one Numba thread each) by default, or on a Dask cluster with
 `scheduler="tcp://host:8786"` (the run directories must then be on a file system the workers share).
 Before any variant runs, every variant's overrides (and its generated drawing) are checked
-against the base scene (`check_variants`): a mistake there is the sweep file's, a `SweepError`
+against the base scene and the variant's model is compiled (`check_variants`): a mistake there
+(a key, a value, a time step above the stable limit, ...) is the sweep file's, a `SweepError`
 naming the file and the variant, and nothing runs. A failed variant is reported and does not stop
 the others. A variant whose run directory says `finished` is not rerun as long as its model is the
 one the sweep would run now (the fingerprint that `run_scene(resume=...)` checks,
@@ -227,15 +228,18 @@ def _set_where(variant: Variant) -> str:
 def check_variants(sweep_file, base: Path, variants: list[Variant]) -> None:
     """Check every variant against the base scene before any of them runs: the generator's
     parameters (the drawing is generated into a temporary folder) and the overrides, validated with
-    the scene as `modeler.load_scene` does (schema, references, layers of the drawing). The model
-    is not compiled here (a time step above the stable limit, a feed region too small: those fail
-    the variant when it runs, as before). A mistake raises `SweepError`, one line naming the sweep
-    file and the variant; replicates of one variant are checked once."""
+    the scene as `modeler.load_scene` does (schema, references, layers of the drawing), then
+    compiled as a run compiles it (`modeler.compile.compile_scene`: a time step above the stable
+    limit, a feed region too small for its seeds, a speed in the wrong unit; 0.2-1 s a variant),
+    so that what only the engine can find (a jam, say) is all that fails a variant once it runs. A
+    mistake raises `SweepError`, one line naming the sweep file and the variant; replicates of one
+    variant are checked once (the feeds' random seed is the one setting not compared)."""
     import inspect
     import tempfile
 
     from cadbridge import CadError
     from modeler import SceneError, load_scene
+    from modeler.compile import compile_scene
     from modeler.validate import suggest
     from reports import ReportError
     from reports.standards import get_standard
@@ -286,6 +290,13 @@ def check_variants(sweep_file, base: Path, variants: list[Variant]) -> None:
                     raise SweepError(f"{sweep_file}: {_set_where(v)}: "
                                      f"{rest.replace(' (override)', '', 1)}") from None
                 # the scene (or its drawing) with these overrides: the message names the file
+                raise SweepError(f"{where}: {msg}") from None
+            try:  # the model this variant would run: what the engine refuses, before anything runs
+                compile_scene(scene)
+            except (SceneError, CadError) as exc:
+                msg = " ".join(str(exc).split())
+                if msg.startswith(f"{label}: "):
+                    msg = f"{msg[len(label) + 2:]} (base scene {Path(label).name})"
                 raise SweepError(f"{where}: {msg}") from None
 
 

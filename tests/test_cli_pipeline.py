@@ -277,7 +277,7 @@ base = "{scene.name}"
 
 [[variants]]
 name = "bad"
-set = {{ "run.dt" = 1.0 }}
+set = {{ "feeds.0.velocity" = [0.0, -20.0] }}
 """)
     return sw
 
@@ -288,7 +288,8 @@ def test_sweep_local_processes_skip_finished_and_report_failures(tmp_path):
     r = seedsim("sweep", sw, "-o", out, "-j", 2, "--no-report")
     assert r.returncode == 1, r.stdout + r.stderr          # one variant fails ...
     results = {v["name"]: v for v in json.loads((out / "sweep_results.json").read_text())}
-    assert results["bad"]["status"] == "failed" and "dt" in results["bad"]["message"]
+    # thrown at 20 m/s, a seed is driven into a wall: a failure only the run finds
+    assert results["bad"]["status"] == "failed" and "deeper than 20%" in results["bad"]["message"]
     good = [k for k in results if k != "bad"]
     assert len(good) == 2 and all(results[k]["status"] == "finished" for k in good)  # ... alone
     assert (out / "comparison" / "comparison.html").exists()

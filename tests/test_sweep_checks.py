@@ -223,8 +223,12 @@ def test_an_interrupted_variant_is_resumed_only_if_its_model_is_unchanged(tmp_pa
      "ValueError:"),
     ('name = "std"\nset = { "report.standard" = "ISO 9999" }',
      "bad.sweep.toml: variants[1] (std): report.standard: unknown standard 'ISO 9999'"),
+    ('name = "coarse"\nset = { "run.dt" = 1.0 }',
+     "bad.sweep.toml: variants[1] (coarse): run.dt: 1 s is above the stable limit"),
+    ('name = "crowded"\nset = { "feeds.0.count" = 50000 }',
+     'bad.sweep.toml: variants[1] (crowded): feeds[0]: region "FILL" holds only'),
 ], ids=["unknown-key", "wrong-type", "no-such-item", "generator-param", "generator-value",
-        "unknown-standard"])
+        "unknown-standard", "dt-above-limit", "feed-too-full"])
 def test_a_mistake_in_a_variant_stops_the_sweep_before_any_run(tmp_path, variant, message):
     tiny_scene(tmp_path)
     sw = tmp_path / "bad.sweep.toml"
