@@ -282,6 +282,9 @@ def write_comparison(run_dirs, out_dir, *, labels=None, standard: str | None = N
         raise ReportError(f"comparison: {out} is a file, not a directory (-o)")
     if (out / "run.json").exists():
         raise ReportError(f"comparison: {out} is a run directory; write the comparison elsewhere (-o)")
+    if out.is_dir() and not (out / "comparison.json").exists() and any(out.iterdir()):
+        raise ReportError(f"comparison: {out} is a folder of other files (no comparison.json); "
+                          f"write the comparison into a new or empty one (-o)")
     out.mkdir(parents=True, exist_ok=True)
     rows = collect(run_dirs, labels, standard)
     _distinct_labels(rows)

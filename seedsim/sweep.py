@@ -524,6 +524,30 @@ def _connect(scheduler: str):
                          f"tcp://host:8786") from None
 
 
+def _check_sweep_dir(sweep_dir: Path, sweep_file) -> None:
+    """A sweep writes into a new or empty folder, or into its own earlier sweep directory (whose
+    finished runs it keeps); never into a run directory, a folder of other files, or another sweep
+    file's directory (its runs would be mixed with these and its comparison replaced)."""
+    if sweep_dir.exists() and not sweep_dir.is_dir():
+        raise SweepError(f"{sweep_dir}: -o is a file, not a directory")
+    if not sweep_dir.is_dir() or not any(sweep_dir.iterdir()):
+        return
+    if (sweep_dir / "run.json").exists():
+        raise SweepError(f"{sweep_dir}: a run directory, not a sweep's; choose another -o")
+    record = sweep_dir / "sweep.json"
+    if not record.is_file():
+        raise SweepError(f"{sweep_dir}: a folder of other files (no sweep.json); a sweep writes into "
+                         f"a new or empty folder or its own earlier one: choose another -o")
+    try:
+        earlier = json.loads(record.read_text()).get("sweep_file")
+    except (OSError, ValueError, AttributeError):
+        earlier = None
+    mine = str(Path(sweep_file).resolve())
+    if earlier is not None and earlier != mine:
+        raise SweepError(f"{sweep_dir}: holds the sweep of {earlier}, not of {sweep_file}; its runs "
+                         f"and comparison would be mixed with these: choose another -o")
+
+
 def run_sweep(sweep_file, *, out=None, workers=None, scheduler=None, max_steps=None, report=True,
               quiet=False) -> SweepSummary:
     """Run every variant of a sweep file and write the comparison report.
@@ -536,8 +560,9 @@ def run_sweep(sweep_file, *, out=None, workers=None, scheduler=None, max_steps=N
         raise SweepError(f"--workers/-j: expected a whole number >= 1, got {workers!r}")
     base, name, variants, file_workers = load_sweep(sweep_file)
     check_variants(sweep_file, base, variants)
-    client = _connect(scheduler) if scheduler else None  # before anything is written
     sweep_dir = Path(out) if out else Path("runs") / name
+    _check_sweep_dir(sweep_dir, sweep_file)
+    client = _connect(scheduler) if scheduler else None  # before anything is written
     try:
         sweep_dir.mkdir(parents=True, exist_ok=True)
         (sweep_dir / "sweep.json").write_text(json.dumps({

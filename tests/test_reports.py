@@ -248,3 +248,12 @@ def test_comparison_rows_never_read_the_same(tmp_path):
     with pytest.raises(ReportError, match=r"is a run directory; write the comparison elsewhere"):
         write_comparison([a, b], a)
     assert not (Path(a) / "comparison.html").exists()
+    # a folder of the designer's own files is not written into; an earlier comparison is replaced
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "notes.txt").write_text("mine")
+    with pytest.raises(ReportError, match=r"mine is a folder of other files \(no comparison.json\)"):
+        write_comparison([a, b], tmp_path / "mine")
+    assert sorted(p.name for p in (tmp_path / "mine").iterdir()) == ["notes.txt"]
+    write_comparison([b, a], tmp_path / "cmp")
+    data = json.loads((tmp_path / "cmp" / "comparison.json").read_text())
+    assert [r["label"] for r in data["runs"]] == ["rpm45 (sweepB)", "rpm45 (sweepA)"]

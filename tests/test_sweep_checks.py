@@ -331,3 +331,31 @@ def test_ctrl_c_stops_a_sweep_without_starting_the_queued_variants(tmp_path):
     r = seedsim("sweep", sw, "-o", out, "-j", 2, "--no-report")
     assert r.returncode == 0, r.stdout + r.stderr
     assert all(v["status"] == "finished" for v in results(out).values()) and len(results(out)) == 3
+
+
+def test_a_sweep_writes_only_into_its_own_directory(tmp_path):
+    """`sweep -o` into a run directory, a folder of other files, or another sweep file's
+    directory wrote its runs there and replaced that sweep's comparison. Each is refused before
+    anything runs; the sweep's own directory is reused (its finished runs kept)."""
+    tiny_scene(tmp_path)
+    sw = rpm_sweep(tmp_path)
+    other = tmp_path / "other.sweep.toml"
+    other.write_text(sw.read_text())
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "notes.txt").write_text("mine")
+    (tmp_path / "arun").mkdir()
+    (tmp_path / "arun" / "run.json").write_text("{}")
+    out = tmp_path / "sw"
+    r = seedsim("sweep", sw, "-o", out, "-j", 2, "--no-report", "--max-steps", 5)
+    assert r.returncode == 0, r.stdout + r.stderr
+    before = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*"))
+    for target, says in ((tmp_path / "mine", "a folder of other files (no sweep.json)"),
+                         (tmp_path / "arun", "a run directory, not a sweep's"),
+                         (out, f"holds the sweep of {sw.resolve()}, not of {other}")):
+        r = seedsim("sweep", other, "-o", target, "--no-report", "--max-steps", 5)
+        assert r.returncode == 2, r.stdout + r.stderr
+        err = r.stderr.strip().splitlines()
+        assert len(err) == 1 and says in err[0] and "choose another -o" in err[0], r.stderr
+    assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before
+    r = seedsim("sweep", sw, "-o", out, "-j", 2, "--no-report", "--max-steps", 5)
+    assert r.returncode == 0 and "not rerun" in r.stdout, r.stdout + r.stderr
