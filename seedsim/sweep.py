@@ -37,6 +37,8 @@ another model (the base scene, the variant's settings or its drawing changed sin
 a new run from the start, and its result says why. A kept run whose report settings changed
 (`[report]`: forward speed, cells, standard, ...; not part of the model) gets them in its run.json
 and its report written again, without running it again. One comparison report closes the sweep.
+Ctrl-C, or SIGTERM to the sweep's process, stops it: no queued variant starts, the running ones
+stop "interrupted", and sweep_results.json keeps what is known (the same command resumes them).
 """
 
 from __future__ import annotations
@@ -496,11 +498,35 @@ def _sigint_raises():
         return None
 
 
-def _restore_sigint(old) -> None:
+def _sigterm_stops(pool) -> object:
+    """SIGTERM (``kill``, a batch system's time limit) to this main process stops the sweep as
+    Ctrl-C does. It used to kill only this process: its workers ran on, orphaned, and no
+    sweep_results.json was written. The handler hands the workers a SIGINT (they get no Ctrl-C
+    from a terminal here), so their running variants stop as "interrupted", then raises
+    KeyboardInterrupt here. Returns the old handler (None off the main thread)."""
+    import signal
+
+    def _term(signum, frame):  # noqa: ARG001 - signal signature
+        for pid in list(getattr(pool, "_processes", None) or ()):
+            try:
+                os.kill(pid, signal.SIGINT)
+            except OSError:  # already gone
+                pass
+        raise KeyboardInterrupt
+
+    try:
+        return signal.signal(signal.SIGTERM, _term)
+    except ValueError:  # not the main thread
+        return None
+
+
+def _restore_sigint(old, old_term=None) -> None:
     import signal
 
     if old is not None:
         signal.signal(signal.SIGINT, old)
+    if old_term is not None:
+        signal.signal(signal.SIGTERM, old_term)
 
 
 def _write_results(sweep_dir: Path, variants, results: list) -> None:
@@ -597,6 +623,7 @@ def run_sweep(sweep_file, *, out=None, workers=None, scheduler=None, max_steps=N
                                    initializer=_init_worker)
         futs = []
         old_sigint = _sigint_raises()
+        old_sigterm = _sigterm_stops(pool)
         try:
             futs = [pool.submit(run_variant, str(base), v, d, max_steps, report) for v, d in jobs]
             for fut in as_completed(futs):
@@ -628,7 +655,7 @@ def run_sweep(sweep_file, *, out=None, workers=None, scheduler=None, max_steps=N
                       flush=True)
             raise
         finally:
-            _restore_sigint(old_sigint)
+            _restore_sigint(old_sigint, old_sigterm)
         pool.shutdown(wait=True)
     _write_results(sweep_dir, variants, results)
     comparison = None

@@ -359,3 +359,68 @@ def test_a_sweep_writes_only_into_its_own_directory(tmp_path):
     assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before
     r = seedsim("sweep", sw, "-o", out, "-j", 2, "--no-report", "--max-steps", 5)
     assert r.returncode == 0 and "not rerun" in r.stdout, r.stdout + r.stderr
+
+
+def test_sigterm_stops_a_sweep_and_its_workers(tmp_path):
+    """SIGTERM to the sweep alone (``kill``, a batch system's time limit) killed only the main
+    process: its workers ran on, orphaned at ~80 % CPU each, and no sweep_results.json was
+    written. Now the workers are told to stop, the running variants end "interrupted", the queued
+    one does not start, the results are kept, and no worker outlives the sweep."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    scene = tiny_scene(tmp_path, duration=60.0)  # minutes of wall time: it never finishes here
+    assert seedsim("run", scene, "-o", tmp_path / "warm", "-q", "--no-report", "--max-steps", 5).returncode == 0
+    sw = tmp_path / "three.sweep.toml"
+    sw.write_text('[sweep]\nbase = "tiny.toml"\n[sweep.grid]\n"parts.wheel.motion.rpm" = [20.0, 25.0, 30.0]\n')
+    out = tmp_path / "sw"
+    proc = subprocess.Popen([sys.executable, "-m", "seedsim.cli", "sweep", str(sw), "-o", str(out), "-j", "2",
+                             "--no-report"], cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True, env=dict(os.environ, MPLBACKEND="Agg"))
+
+    def running(name):
+        try:
+            return json.loads((out / name / "run.json").read_text()).get("status") == "running"
+        except (OSError, ValueError):
+            return False
+
+    deadline = time.time() + 300
+    while time.time() < deadline and not (running("rpm=20.0") and running("rpm=25.0")):
+        time.sleep(0.1)
+    time.sleep(2.0)  # both simulating (a variant still loading stops at its first chunk all the same)
+    workers = [int(p.name) for p in Path("/proc").iterdir() if p.name.isdigit()
+               and _ppid(p) == proc.pid and "spawn_main" in _cmdline(p)]
+    assert len(workers) == 2, workers
+    t0 = time.time()
+    proc.send_signal(signal.SIGTERM)  # to the sweep alone, not its process group
+    try:
+        _, err = proc.communicate(timeout=120)
+        alive = [pid for pid in workers if Path(f"/proc/{pid}").exists()]
+    finally:  # whatever happened, leave no process of this test behind
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    assert proc.returncode == 130 and time.time() - t0 < 60, err
+    assert "sweep interrupted:" in err, err
+    res = results(out)
+    assert {k: v["status"] for k, v in res.items()} == {
+        "rpm=20.0": "interrupted", "rpm=25.0": "interrupted", "rpm=30.0": "not run"}, res
+    assert not alive, f"workers {alive} outlived the sweep"
+
+
+def _ppid(proc_dir: Path) -> int:
+    try:
+        return int((proc_dir / "stat").read_text().rsplit(")", 1)[1].split()[1])
+    except (OSError, ValueError, IndexError):
+        return -1
+
+
+def _cmdline(proc_dir: Path) -> str:
+    try:
+        return (proc_dir / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+    except OSError:
+        return ""
