@@ -19,7 +19,8 @@ What becomes what:
                           children the extrusion (0,0,-1)); block content on layer "0" takes the
                           layer of the INSERT that places it, recursively. A nested reference
                           ezdxf would misplace (turned inside a non-uniform scale; a MINSERT in a
-                          scaled or mirrored block) is a CadError naming it, not a distorted wall
+                          scaled or mirrored block) is a CadError naming it, not a distorted wall;
+                          so is a block that contains itself (directly or through others)
     anything else         skipped, counted by DXF type (TEXT, MTEXT, DIMENSION, HATCH, POINT ...);
                           a DIMENSION is counted once, never expanded
 
@@ -327,6 +328,7 @@ class _Reader:
         self.warnings: list[str] = []
         self._table_names = {}
         self._degenerate_checked: set[str] = set()  # blocks cleared by _drop_degenerate_round
+        self._expanding: list[str] = []  # the blocks being expanded, outermost first (_insert)
         # per layer key: entity type -> count of what was read there but gave no wall
         self.layer_skips: dict[str, dict] = defaultdict(lambda: defaultdict(int))
         self.skip_names: dict[str, str] = {}  # layer key -> the name as first written
@@ -657,14 +659,23 @@ class _Reader:
                        f"include its geometry; INSERT skipped")
             self.skipped["INSERT"] += 1
             return
+        name = e.dxf.name
+        if name in self._expanding:  # it would be expanded forever (Python's recursion limit)
+            chain = " -> ".join(repr(b) for b in self._expanding[self._expanding.index(name):] + [name])
+            raise CadError(f"{self._where('INSERT', handle)}: block {name!r} contains itself "
+                           f"({chain}); remove that reference from the block in CAD")
         self._check_nested(e, handle)
         sx, sy = float(e.dxf.get("xscale", 1.0)), float(e.dxf.get("yscale", 1.0))
         if abs(abs(sx) - abs(sy)) > 1e-9 * max(abs(sx), abs(sy)):
-            self._drop_degenerate_round(e.dxf.name)
+            self._drop_degenerate_round(name)
         inserts = list(e.multi_insert()) if e.mcount > 1 else [e]
-        for ins in inserts:
-            for child in ins.virtual_entities():
-                self.entity(child, parent_layer=layer, prefix=handle)
+        self._expanding.append(name)
+        try:
+            for ins in inserts:
+                for child in ins.virtual_entities():
+                    self.entity(child, parent_layer=layer, prefix=handle)
+        finally:
+            self._expanding.pop()
         for att in e.attribs:  # attached attributes are text
             self.skipped[att.dxftype()] += 1
 

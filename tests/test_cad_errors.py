@@ -182,6 +182,22 @@ def test_undefined_block_is_warned_and_counted(tmp_path):
     assert any(f"INSERT handle {ins.dxf.handle}" in w and "NOTHERE" in w for w in d.warnings)
 
 
+@pytest.mark.parametrize("cycle", [["LOOP"], ["A", "B"]], ids=["itself", "through-another"])
+def test_a_block_that_contains_itself_is_named(tmp_path, cycle):
+    """A block referencing itself, directly or through another block, ran into Python's recursion
+    limit: one 2 KB "maximum recursion depth" line that never named the block."""
+    doc = new_doc(4)
+    for k, name in enumerate(cycle):
+        blk = doc.blocks.new(name)
+        blk.add_line((0, 0), (10, 0))
+        blk.add_blockref(cycle[(k + 1) % len(cycle)], (1, 1))
+    outer = doc.modelspace().add_blockref(cycle[0], (0, 0))
+    chain = " -> ".join(repr(b) for b in cycle + cycle[:1])
+    msg = _raises(save(doc, tmp_path), rf"block '{cycle[0]}' contains itself \({chain}\); remove "
+                                       r"that reference from the block in CAD")
+    assert f": INSERT handle {outer.dxf.handle}/" in msg and len(msg) < 300, msg
+
+
 def test_skipped_shapes_are_warned_annotations_only_counted(tmp_path):
     doc = new_doc(4)
     msp = doc.modelspace()
