@@ -654,6 +654,12 @@ class RunWriter:
 
 
 def _load_checkpoint(path: Path) -> tuple[dict, float | None]:
+    import zipfile
+
+    # np.load takes any file that is not a zip archive for a pickle, and says so ("allow_pickle")
+    if not zipfile.is_zipfile(path):
+        raise ReportError(f"{path}: unreadable checkpoint (not an .npz archive: cut off or "
+                          f"overwritten)")
     try:
         with np.load(path, allow_pickle=False) as z:
             data = {k: z[k] for k in z.files}

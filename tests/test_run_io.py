@@ -269,8 +269,9 @@ def test_clear_errors(tmp_path):
     (bad / "events.csv").write_text(EVENTS_HEADER + "\n0.1,2,0,x,0,0,0,1\n")
     with pytest.raises(ReportError, match="line 2"):
         RunDir(bad).events()
-    (bad / "checkpoint.npz").write_bytes(b"garbage")
-    with pytest.raises(ReportError, match="unreadable checkpoint"):
+    (bad / "checkpoint.npz").write_bytes(b"garbage")  # numpy took it for a pickle: "allow_pickle"
+    with pytest.raises(ReportError, match=r"unreadable checkpoint \(not an .npz archive: cut off or "
+                                          r"overwritten\)$"):
         RunDir(bad).checkpoint()
     assert str(ReportError("x")).count("\n") == 0
     assert os.path.exists(bad / "run.json")
