@@ -234,16 +234,27 @@ def _feed_across_loop_warnings(scene: Scene, label: str, pos, feed_of=None) -> l
         pts = shapely.points(mine) if len(mine) else None
         for pname, lnames in scene.part_layers.items():
             for lname in lnames:
+                crossed = 0  # one warning per layer, however many of its loops
+                within = np.zeros(len(mine), dtype=bool)  # inside any loop crossed (nested: once)
                 for loop in scene.drawing.layer(lname).loops:
                     # across, not flush against it: region area on both sides of the outline
                     eps = 1e-9 * max(region.area, 1e-12)
                     if not (region.intersection(loop).area > eps and region.difference(loop).area > eps):
                         continue
-                    inside = int(shapely.contains(loop, pts).sum()) if pts is not None else 0
+                    crossed += 1
+                    if pts is not None:
+                        within |= shapely.contains(loop, pts)
+                inside = int(within.sum())
+                if crossed == 1:
                     out.append(f"{label}: feeds[{k}].region crosses the closed wall loop of part {pname} "
                                f"(layer {lname}): seeds are placed on both sides of that wall, {inside} "
                                f"of them inside it (draw the region clear of the part, or wholly "
                                f"inside it for a drum)")
+                elif crossed > 1:
+                    out.append(f"{label}: feeds[{k}].region crosses {crossed} closed wall loops of part "
+                               f"{pname} (layer {lname}): seeds are placed on both sides of those walls, "
+                               f"{inside} of them inside them (draw the region clear of the part, or "
+                               f"wholly inside it for a drum)")
     return out
 
 

@@ -642,3 +642,29 @@ def test_a_speed_in_the_wrong_unit_is_refused(tmp_path, override, key, says):
         _, info = compiled(tmp_path / "slow", overrides={"feeds.0.velocity": [0.0, -7.0]})
         told = [w for w in info.warnings if "feeds[0].velocity" in w]
         assert len(told) == 1 and "7 m/s; seeds enter a meter well under 5 m/s" in told[0], told
+
+
+def test_a_feed_region_across_many_loops_of_a_layer_is_one_warning(tmp_path):
+    """A fill box over a layer of many closed outlines gave one identical warning per outline (36
+    for one box). Four square posts on one layer, a box across all of them: one warning, the count
+    of loops crossed and of the seeds inside any of them (by hand from the placed seeds)."""
+    import shapely
+
+    text = BASE + '\n[parts.posts]\nlayers = ["POSTS"]\nmaterial = "steel"\n'
+    path = make_scene(tmp_path, text)
+    doc = ezdxf.readfile(tmp_path / "meter.dxf")
+    posts = []
+    for k in range(4):
+        x0 = -30.0 + 15.0 * k
+        pts = [(x0, 90.0), (x0 + 8.0, 90.0), (x0 + 8.0, 98.0), (x0, 98.0)]
+        doc.modelspace().add_lwpolyline(pts, close=True, dxfattribs={"layer": "POSTS"})
+        posts.append(Polygon([(x * 1e-3, y * 1e-3) for x, y in pts]))
+    doc.saveas(tmp_path / "meter.dxf")
+    scene = load_scene(path, {"feeds.0.region": [-0.04, 0.092, 0.04, 0.12], "feeds.0.count": 8})
+    model, info = compile_scene(scene)
+    told = [w for w in info.warnings if "feeds[0].region crosses" in w]
+    inside = int(shapely.contains(shapely.union_all(posts), shapely.points(model.pos)).sum())
+    assert told == [f"{scene.label}: feeds[0].region crosses 4 closed "
+                    f"wall loops of part posts (layer POSTS): seeds are placed on both sides of those "
+                    f"walls, {inside} of them inside them (draw the region clear of the part, or "
+                    f"wholly inside it for a drum)"], told
