@@ -60,12 +60,17 @@ def _one_line(exc: BaseException) -> str:
     return " ".join(text.split())
 
 
-def _run_guarded(fn, *args, **kwargs):
-    """Call fn; turn the user's mistakes into one-line errors with exit code 2."""
+def _run_guarded(fn, *args, on_interrupt: Optional[str] = None, **kwargs):
+    """Call fn; turn the user's mistakes into one-line errors with exit code 2, and a Ctrl-C into
+    ``seedsim: interrupted`` (plus ``on_interrupt``: what was left and how to go on), exit 130.
+    Typer would turn that Ctrl-C into a silent exit 130."""
     try:
         return fn(*args, **kwargs)
     except typer.Exit:
         raise
+    except KeyboardInterrupt:
+        typer.echo("seedsim: interrupted" + (f"; {on_interrupt}" if on_interrupt else ""), err=True)
+        raise typer.Exit(EXIT_INTERRUPTED) from None
     except Exception as exc:  # noqa: BLE001 - classified just below
         if isinstance(exc, OSError) and exc.filename is not None and exc.strerror:
             # the file system refused a path the user gave (no permission, a file where a folder
@@ -259,7 +264,9 @@ def report(
     fmts = None if formats is None else tuple(f.strip() for f in formats.split(",") if f.strip())
     problems: list = []
     path = _run_guarded(pipeline.build_report, run_dir, formats=fmts, fps=fps,
-                        size=_parse_size(size), standard=standard, problems=problems)
+                        size=_parse_size(size), standard=standard, problems=problems,
+                        on_interrupt=f"the report may be incomplete: build it again with "
+                                     f"seedsim report {run_dir}")
     for p in problems:  # the page says it too; a damaged file should not pass unseen
         typer.echo(f"seedsim: warning: report: {p}", err=True)
     typer.echo(f"report: {path}")
@@ -304,13 +311,14 @@ def export(
     if not (vtk or csv):
         raise _fail("choose --vtk and/or --csv")
 
+    target = Path(out) if out else Path(run_dir) / "export"
+
     def body():
         from reports import export as ex
 
         from seedsim.pipeline import require_run_dir
 
         require_run_dir(run_dir)  # before any directory is made
-        target = Path(out) if out else Path(run_dir) / "export"
         written = []
         if vtk:
             written.append(ex.export_vtk(run_dir, target))
@@ -319,7 +327,8 @@ def export(
             written.append(ex.export_csv(run_dir, target / "seeds.csv"))
         return written
 
-    for p in _run_guarded(body):
+    for p in _run_guarded(body, on_interrupt=f"{target} holds the files written so far (no run.pvd "
+                                             f"before the last frame): export again to complete it"):
         typer.echo(f"wrote {p}")
 
 

@@ -102,3 +102,41 @@ def test_csv_table(run, tmp_path):
     alive_only = np.loadtxt(export_csv(path, tmp_path / "a.csv", alive_only=True),
                             delimiter=",", skiprows=1)
     assert alive_only.shape[0] == int(rd.read("alive").sum())
+
+
+def test_ctrl_c_during_an_export_leaves_whole_files_and_says_so(tmp_path):
+    """Ctrl-C during `seedsim export` exited 130 with no word, and the .vtu being written was left
+    half-written. Now the export says it was interrupted and what to do, and every file left is
+    whole (read back by meshio), with no temporary file behind."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from reports.synthetic import write_synthetic_run
+
+    run = tmp_path / "run"
+    write_synthetic_run(run, n_seeds=200, n_frames=4000, dt_frame=0.001)
+    out = tmp_path / "vtk"
+    proc = subprocess.Popen([sys.executable, "-m", "seedsim.cli", "export", str(run), "--vtk", "-o", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=dict(os.environ, MPLBACKEND="Agg"))
+    deadline = time.time() + 120
+    while time.time() < deadline and not (out.is_dir() and len(list(out.glob("*.vtu"))) >= 20):
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    if proc.returncode == 0:
+        pytest.skip("the export finished before the interrupt arrived (machine too fast)")
+    assert proc.returncode == 130, err
+    assert err.strip().splitlines() == [
+        f"seedsim: interrupted; {out} holds the files written so far (no run.pvd before the last "
+        f"frame): export again to complete it"], err
+    assert not (out / "run.pvd").exists()
+    assert not [p for p in out.iterdir() if p.suffix != ".vtu"]  # no .tmp left
+    files = sorted(out.glob("*.vtu"))
+    assert len(files) >= 20
+    for p in files[-4:]:  # the last ones written, the half-written one among them before
+        m = meshio.read(p)
+        assert m.points.shape[0] > 0
