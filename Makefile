@@ -26,10 +26,13 @@ demo: $(VENV)/.installed
 	PATH="$(CURDIR)/$(BIN):$$PATH" bash samples/demo.sh
 
 # pytest's exit code is kept in .venv/.pytest-rc so that .ci/run can exit with it (make itself
-# would turn any failure into 2).
+# would turn any failure into 2). TEST_WORKERS pytest-xdist processes (both cores of the CI
+# machine): most of the suite's time is Numba compiling from an empty cache, one kernel at a time
+# per process; `make test TEST_WORKERS=0` runs it in this process alone.
+TEST_WORKERS ?= 2
 test: $(VENV)/.installed-test
 	@rm -f $(VENV)/.pytest-rc
-	$(BIN)/python -m pytest -q; rc=$$?; echo $$rc > $(VENV)/.pytest-rc; exit $$rc
+	$(BIN)/python -m pytest -q -n $(TEST_WORKERS); rc=$$?; echo $$rc > $(VENV)/.pytest-rc; exit $$rc
 
 samples: venv
 	$(BIN)/python -m samples.generate
