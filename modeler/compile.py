@@ -578,6 +578,9 @@ def compile_scene(scene: Scene):
     if speed_refusal is not None:  # with the drawing's extent, if that says its unit is wrong
         raise SceneError(speed_refusal + (f"; {scale[0]}" if scale else ""))
     warnings += _feed_across_loop_warnings(scene, label, placed.pos, getattr(placed, "feed", None))
+    warnings += [f"{label}: feeds[{k}].start: {f.start:g} s is not before the end of the run "
+                 f"(run.duration = {run.duration:g} s): none of its seeds is born"
+                 for k, f in enumerate(spec.feeds) if f.start >= run.duration]
     n = len(placed.kind)
     density = np.array([scene.materials[scene.seeds[kind_names[k]].material].density
                         for k in placed.kind])

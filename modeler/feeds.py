@@ -17,6 +17,9 @@ region that cannot hold the count is a `SceneError` that says how many fit.
 
 ``fill_fraction`` f gives count = floor(f · region area / mean seed area).
 
+A ``count`` or ``fill_fraction`` feed places its seeds at t = 0, or drops the whole batch in at
+``start`` [s] (each seed waits while its place is taken).
+
 Continuous inflow (``rate`` [seeds/s] from ``start`` to ``stop`` [s], or ``count`` seeds at that
 rate): seed k is born at t = start + k / rate at a usable site (clear of walls and boundary) taken
 from a random permutation of the sites, cycled; the engine holds a seed whose birth place is
@@ -252,7 +255,7 @@ def place_feeds(feeds, kinds: dict, kind_index: dict, drawing, walls: list, seed
                     f"{total} requested; enlarge the region or lower the count")
             idx = np.lexsort((usable[:, 0], usable[:, 1]))[:total]  # lowest first
             pos = usable[idx]
-            t_birth = np.zeros(total)
+            t_birth = np.full(total, float(feed.start))  # a batch dropped in at start (0: present)
             placed_static.append((pos, radius))
         else:
             if len(usable) == 0:

@@ -434,6 +434,10 @@ class FeedSpec(Spec):
             if self.stop is None and self.count is None:
                 raise PydanticCustomError("keyed", "a feed with a rate needs stop (s) or count",
                                           {"key": "stop"})
+            if self.stop is not None and self.count is not None:  # the count would ignore stop
+                raise PydanticCustomError(
+                    "keyed", "a feed with a rate takes stop (s) or count, not both: count seeds at "
+                    "that rate end at start + count / rate", {"key": "stop"})
             if self.stop is not None and self.stop <= self.start:
                 raise PydanticCustomError("keyed", "expected stop > start ({start} s), got {got}",
                                           {"key": "stop", "start": self.start,

@@ -432,6 +432,11 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
                 timings[key] = float(before[key]) + float(timings[key])
         wall += float(meta.get("wall_s") or 0.0)
         extra["segments"] = int(meta.get("segments") or 1) + 1
+    unborn = _unborn_warning(scene.label, model, info, result)
+    if unborn is not None:  # the report shows run.json's warnings too
+        extra["warnings"] = list(writer.meta.get("warnings") or []) + [unborn]
+        if not quiet:
+            print(f"seedsim: warning: {unborn}", file=sys.stderr)
     writer.finish(status, message, steps=int(result.steps), t_end=float(result.t_end),
                   counters=dict(result.counters), timings=timings, wall_s=wall, jams=jams, **extra)
     outcome = RunOutcome(status=status, message=message, run_dir=run_dir, steps=int(result.steps),
@@ -461,6 +466,22 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
         print(f"{left} of {int(outcome.counters.get('born', 0))} seed(s) left the domain without "
               f"being counted (run.json counters.left_domain): a gap in the walls, or seeds too fast")
     return outcome
+
+
+def _unborn_warning(label: str, model, info, result) -> str | None:
+    """A feed that asks for more seeds than its region can take at a time (a rate feed whose birth
+    places are still taken, a batch dropped onto seeds) delivers fewer, silently: the engine holds
+    each seed until its place is free. The shortfall by the end of the run, or None."""
+    import numpy as np
+
+    due = int(np.sum(np.asarray(model.t_birth) <= float(result.t_end) + 0.5 * model.dt))
+    born = int(result.counters.get("born", due))
+    if born >= due:
+        return None
+    caps = ", ".join(str(c) for c in (info.get("feed_capacity") or ()))
+    return (f"{label}: {due - born} of the {due} seeds due by t = {float(result.t_end):.4g} s were not "
+            f"born: their places in the feed region were still taken (usable places per feed: "
+            f"{caps}); lower the rate, enlarge the region or start later")
 
 
 def stopped_early(meta: dict) -> bool:

@@ -433,3 +433,19 @@ def test_seeds_that_leave_the_domain_are_named_after_the_run(tmp_path):
     said = [ln for ln in r.stdout.splitlines() if "left the domain" in ln]
     assert said == [f"{counters['left_domain']} of 8 seed(s) left the domain without being counted "
                     "(run.json counters.left_domain): a gap in the walls, or seeds too fast"], r.stdout
+
+
+def test_seeds_a_feed_could_not_place_are_named_after_the_run(tmp_path):
+    """A rate feed faster than its region can take delivered a fraction of its seeds with no word
+    (31 of 200 in a designer's scene): each waits for its place to clear. The shortfall is now a
+    warning after the run, in run.json's warnings (so in the report) too."""
+    out = tmp_path / "few"
+    r = seedsim("run", tiny_scene(tmp_path, count=8, duration=0.01), "-o", out, "--no-report",
+                "--set", "feeds.0.rate=5000", "--set", "feeds.0.region=[-0.01,0.2,0.01,0.215]")
+    assert r.returncode == 0, r.stderr
+    meta = json.loads((out / "run.json").read_text())
+    born = meta["counters"]["born"]
+    assert 0 < born < 8
+    said = [ln for ln in r.stderr.splitlines() if "were not born" in ln]
+    assert len(said) == 1 and f": {8 - born} of the 8 seeds due by t = 0.01 s were not born" in said[0], r.stderr
+    assert said[0].removeprefix("seedsim: warning: ") in meta["warnings"]

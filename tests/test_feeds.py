@@ -164,6 +164,24 @@ def test_inflow_birth_times_and_positions(tmp_path):
     assert len({tuple(np.round(p, 6)) for p in model.pos}) > 10
 
 
+def test_a_batch_feed_drops_in_at_its_start_and_a_late_one_is_named(tmp_path):
+    """`start` on a count feed was ignored silently (its seeds were there at t = 0); a feed
+    starting after the run's end gave no word; stop beside count on a rate feed was ignored."""
+    model, info = compile_scene(load_scene(make_scene(tmp_path), {"feeds.0.start": 0.25}))
+    base, _ = compile_scene(load_scene(make_scene(tmp_path)))
+    assert np.array_equal(model.t_birth, np.full(20, 0.25)) and np.array_equal(model.pos, base.pos)
+    assert not [w for w in info.warnings if "feeds[0].start" in w]
+    scene = load_scene(make_scene(tmp_path), {"feeds.0.start": 2.0, "run.duration": 0.5})
+    _, info = compile_scene(scene)
+    assert [w for w in info.warnings if "feeds[0].start" in w] == [
+        f"{scene.label}: feeds[0].start: 2 s is not before the end of the run (run.duration = 0.5 s): "
+        f"none of its seeds is born"]
+    text = edit(BASE, "count = 20", "count = 20\nrate = 100.0\nstop = 0.3")
+    with pytest.raises(SceneError, match=r"feeds\[0\]\.stop: a feed with a rate takes stop \(s\) or "
+                                         r"count, not both"):
+        load_scene(make_scene(tmp_path, text))
+
+
 def test_same_seed_same_model_other_seed_other_model(tmp_path):
     path = make_scene(tmp_path)
     m1, _ = compile_scene(load_scene(path))
