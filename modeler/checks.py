@@ -128,4 +128,8 @@ def check_drawing_refs(spec, drawing, label: str, drawing_path) -> dict:
         raise SceneError(f'{label}: report.wheel: undefined part "{spec.report.wheel}"'
                          f"{suggest(spec.report.wheel, spec.parts)} (parts: "
                          f"{', '.join(spec.parts)})")
+    if spec.report.wheel is not None and spec.parts[spec.report.wheel].motion.kind != "rotate":
+        raise SceneError(f'{label}: report.wheel: part "{spec.report.wheel}" does not rotate '
+                         f'(motion.kind = "{spec.parts[spec.report.wheel].motion.kind}"); the seed '
+                         f"wheel is a rotating part")
     return part_layers

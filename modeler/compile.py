@@ -664,6 +664,10 @@ def compile_scene(scene: Scene):
             raise SceneError(f"{label}: report.wheel: several rotating parts "
                              f"({', '.join(rotating)}); say which one is the seed wheel")
         wheel = rotating[0] if rotating else None
+        if wheel is None:
+            warnings.append(f"{label}: no rotating part: the report's spacing statistics are judged "
+                            f"by a seed wheel's speed and cells (Xr = v / (rpm/60 cells)), so this "
+                            f"run's report will have none")
     cells = spec.report.cells
     if cells == "auto":
         if wheel is None:

@@ -463,6 +463,9 @@ def report_settings(run) -> dict:
     rep = run.report
     where = run.path / RUN_JSON
     out = {}
+    if "wheel_rpm" in rep and rep["wheel_rpm"] is None:  # compiled from a scene with no seed wheel
+        raise ReportError(f"{where}: the scene has no seed wheel (no rotating part, report.wheel): "
+                          f"the spacing statistics are judged by its speed and cells per revolution")
     for key, unit in (("forward_speed_kmh", "km/h"), ("cells", "cells per revolution"),
                       ("wheel_rpm", "rev/min")):
         value = rep.get(key)

@@ -474,7 +474,9 @@ def _unborn_warning(label: str, model, info, result) -> str | None:
     each seed until its place is free. The shortfall by the end of the run, or None."""
     import numpy as np
 
-    due = int(np.sum(np.asarray(model.t_birth) <= float(result.t_end) + 0.5 * model.dt))
+    # the engine's rule (solver.engine): born at the start of step ceil(t_birth / dt), if before the end
+    birth_step = np.ceil(np.asarray(model.t_birth, dtype=float) / model.dt - 1e-9)
+    due = int(np.sum(birth_step < round(float(result.t_end) / model.dt)))
     born = int(result.counters.get("born", due))
     if born >= due:
         return None

@@ -668,3 +668,28 @@ def test_a_feed_region_across_many_loops_of_a_layer_is_one_warning(tmp_path):
                     f"wall loops of part posts (layer POSTS): seeds are placed on both sides of those "
                     f"walls, {inside} of them inside them (draw the region clear of the part, or "
                     f"wholly inside it for a drum)"], told
+
+
+def test_a_scene_without_a_seed_wheel_is_told_its_report_has_no_spacing(tmp_path):
+    """A meter with no rotating part ran without a word and its report said only "run.json:
+    report.cells missing"; report.wheel naming a fixed part was taken silently."""
+    from reports import ReportError
+    from reports.stats import report_settings
+    from seedsim.pipeline import report_settings as run_json_report
+
+    text = edit(BASE, 'motion = { kind = "rotate", center = "auto", rpm = 30.0 }', "")
+    scene = load_scene(make_scene(tmp_path, text))
+    _, info = compile_scene(scene)
+    assert [w for w in info.warnings if "no rotating part" in w] == [
+        f"{scene.label}: no rotating part: the report's spacing statistics are judged by a seed "
+        f"wheel's speed and cells (Xr = v / (rpm/60 cells)), so this run's report will have none"]
+    (tmp_path / "wheel").mkdir()
+    _, ok = compiled(tmp_path / "wheel")  # the test meter with its wheel: no such warning
+    assert not [w for w in ok.warnings if "no rotating part" in w]
+    run = type("Run", (), {"report": run_json_report(info), "path": tmp_path})()
+    with pytest.raises(ReportError, match=r"run.json: the scene has no seed wheel \(no rotating part, "
+                                        r"report.wheel\)"):
+        report_settings(run)
+    with pytest.raises(SceneError, match=r'report\.wheel: part "housing" does not rotate \(motion\.kind '
+                                         r'= "fixed"\); the seed wheel is a rotating part'):
+        load_scene(make_scene(tmp_path, BASE), {"report.wheel": "housing"})
