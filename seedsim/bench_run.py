@@ -4,9 +4,10 @@ observable's error against a converged reference run, beside its wall time.
 The scene: superellipse seeds (A/B = 1.25, n = 3, soybean-sized) poured from a lattice into a small
 box with a tilted floor segment and a concave arc, settling under gravity. Granular flow is chaotic,
 so single trajectories are not comparable between settings; the observables are bulk ones that a
-designer reads: the pile's centroid height, its potential energy, the seeds' kinetic energy at the end
-and the mean overlap. The reference is the `intersection` method at tol = 1e-12 and a quarter of the
-automatic time step.
+designer reads: the pile's centroid height [m] (its potential energy m g y is the same number times
+M g, so it has the same relative error) and the seeds' kinetic energy at the end [J]. Each row
+gives ``relerr_centroid_y`` (dimensionless, |y - y_ref| / |y_ref|) against the reference, the
+`intersection` method at tol = 1e-12 and a quarter of the automatic time step.
 """
 
 from __future__ import annotations
@@ -122,8 +123,7 @@ def run(quick: bool = False) -> list[dict]:
                "reference": False, "status": res.status,
                "pp_fallbacks": int(res.counters.get("pp_fallbacks", 0)),
                "pp_failures": int(res.counters.get("pp_failures", 0))}
-        for k in ("centroid_y_m", "potential_J"):
-            row[f"err_{k}"] = abs(obs[k] - ref[k]) / abs(ref[k])
+        row["relerr_centroid_y"] = abs(obs["centroid_y_m"] - ref["centroid_y_m"]) / abs(ref["centroid_y_m"])
         row["kinetic_J"] = obs["kinetic_J"]
         rows.append(row)
     return rows

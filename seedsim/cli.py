@@ -262,6 +262,14 @@ def report(
     from seedsim import pipeline
 
     fmts = None if formats is None else tuple(f.strip() for f in formats.split(",") if f.strip())
+    if standard is not None:  # the option's mistake, named as the option (not the scene's key)
+        from reports import ReportError
+        from reports.standards import get_standard
+
+        try:
+            get_standard(standard)
+        except ReportError as exc:
+            raise _fail(f"--standard: {str(exc).removeprefix('report.standard: ')}") from None
     problems: list = []
     path = _run_guarded(pipeline.build_report, run_dir, formats=fmts, fps=fps,
                         size=_parse_size(size), standard=standard, problems=problems,
@@ -418,7 +426,8 @@ def bench_contact(
     n_pairs: int = typer.Option(20000, "--pairs", min=1, help="Random overlapping pairs."),
     plot: Optional[Path] = typer.Option(None, "--plot", help="Write the time-against-error plot."),
     engine: bool = typer.Option(False, "--engine",
-                                help="Instead: the warm start as the engine uses it, on the settled pile."),
+                                help="Instead: the warm start as the engine uses it, on the settled pile "
+                                     "of `bench speed` (its own pairs: no --pairs, --mix, --plot)."),
     mix: str = typer.Option("full", "--mix",
                             help="Pairs: 'full' (n 1.3-25, n1 != n2, aspect 1:5) or 'seeds' (the presets' shapes)."),
     by_family: bool = typer.Option(False, "--families",
@@ -431,6 +440,9 @@ def bench_contact(
         raise _fail(f"--mix: expected one of {', '.join(MIXES)}, got {mix!r}")
     if engine and by_family:
         raise _fail("--engine and --families: choose one")
+    if engine and (n_pairs != 20000 or mix != "full" or plot is not None):
+        raise _fail("--engine measures the contacts of the settled pile of `bench speed` "
+                    "(superellipses, N = 1000); it takes no --pairs, --mix or --plot")
     if plot is not None:
         _check_png(plot, "--plot")
 

@@ -170,7 +170,7 @@ def test_the_report_standard_comes_from_the_scene_or_the_command(tmp_path):
 
     for args, names in ((("run", tiny_scene(tmp_path), "-q", "--no-output", "--set",
                           'report.standard="ISO 9999"'), "tiny.toml: report.standard"),
-                        (("report", out, "--standard", "ISO 9999"), "report.standard")):
+                        (("report", out, "--standard", "ISO 9999"), "seedsim: error: --standard: ")):
         r = seedsim(*args)
         assert r.returncode == 2, r.stderr
         lines = r.stderr.strip().splitlines()
