@@ -219,6 +219,44 @@ def _speed_warnings(scene: Scene, label: str, prims_by_part: dict, part_center, 
     return out, (refusal[0] if refusal else None)
 
 
+#: seed and wall densities [kg/m³] outside this range are named (g/cm³ typed gives ~1)
+DENSITY_RANGE = (100.0, 25000.0)
+#: a forward speed [km/h] above this is named (precision planters run at 4-16 km/h)
+FORWARD_SPEED_MAX = 40.0
+
+
+def _plausibility_warnings(scene: Scene, label: str, mat_names, domain, prims) -> list:
+    """Values that run but are most likely a slip: a density in g/cm³, gravity pointing up, a
+    forward speed no planter drives, a domain box in millimetres typed as metres, and no sensor
+    at all (nothing is counted)."""
+    spec = scene.spec
+    out = []
+    for m in mat_names:
+        rho = scene.materials[m].density
+        if not DENSITY_RANGE[0] <= rho <= DENSITY_RANGE[1]:
+            out.append(f"{label}: materials.{m}.density: {rho:g} kg/m^3; seeds are about 500-1500 "
+                       f"and steel 7850 kg/m^3: check the unit (kg/m^3, not g/cm^3)")
+    gx, gy = spec.run.gravity
+    if gy > 0.0 and abs(gy) >= abs(gx):
+        out.append(f"{label}: run.gravity: [{gx:g}, {gy:g}] m/s^2 points up (+y); the drawing's "
+                   f"down is -y: gravity = [0.0, -9.81]")
+    v = spec.report.forward_speed_kmh
+    if v > FORWARD_SPEED_MAX:
+        out.append(f"{label}: report.forward_speed_kmh: {v:g} km/h; planters sow at 4-16 km/h: "
+                   f"check the unit (km/h)")
+    if spec.domain.box is not None and prims:
+        x0, y0, x1, y1 = _bbox(prims)
+        span = max(x1 - x0, y1 - y0)
+        box = max(domain[2] - domain[0], domain[3] - domain[1])
+        if box > 20.0 * span:
+            out.append(f"{label}: domain.box spans {box:.4g} m, {box / span:.0f} times the walls' "
+                       f"{span:.4g} m: check the unit (m); seeds that leave the walls fly on "
+                       f"until they leave it")
+    if not spec.sensors:
+        out.append(f"{label}: no [[sensors]]: no seed is counted, so the report has no statistics")
+    return out
+
+
 def _feed_across_loop_warnings(scene: Scene, label: str, pos, feed_of=None) -> list:
     """A feed region that crosses a closed wall loop of a part (a fill box drawn over the wheel):
     seeds are placed on both sides of that wall, some inside the part's solid outline. A region
@@ -568,6 +606,7 @@ def compile_scene(scene: Scene):
                              f"{ry1:.4g}] m lies outside the domain box "
                              f"{[round(float(v), 6) for v in domain]} (lengths are in metres)")
     warnings += [f"{label}: {w}" for w in scale]
+    warnings += _plausibility_warnings(scene, label, mat_names, domain, all_prims)
     try:
         placed = place_feeds(spec.feeds, scene.seeds, kind_index, scene.drawing,
                              wall_lines(all_prims), run.seed, label, area, bounding_radius)

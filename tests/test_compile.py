@@ -693,3 +693,22 @@ def test_a_scene_without_a_seed_wheel_is_told_its_report_has_no_spacing(tmp_path
     with pytest.raises(SceneError, match=r'report\.wheel: part "housing" does not rotate \(motion\.kind '
                                          r'= "fixed"\); the seed wheel is a rotating part'):
         load_scene(make_scene(tmp_path, BASE), {"report.wheel": "housing"})
+
+
+@pytest.mark.parametrize("override, says", [
+    ({"materials.soy.density": 1.2}, "materials.soy.density: 1.2 kg/m^3; seeds are about 500-1500"),
+    ({"run.gravity": [0.0, 9.81]}, "run.gravity: [0, 9.81] m/s^2 points up (+y)"),
+    ({"report.forward_speed_kmh": 800.0}, "report.forward_speed_kmh: 800 km/h; planters sow at 4-16"),
+    ({"domain.box": [-100.0, -100.0, 200.0, 250.0]}, "domain.box spans 350 m, "),
+    ({"sensors": []}, "no [[sensors]]: no seed is counted"),
+], ids=["density-g-cm3", "gravity-up", "forward-speed", "domain-in-mm", "no-sensor"])
+def test_values_that_run_but_are_likely_a_slip_are_named(tmp_path, override, says):
+    """A density typed in g/cm³, gravity upwards, 800 km/h, a domain box in mm typed as m, or no
+    sensor at all ran without a word (a designer's walk); the test meter itself says none of it."""
+    _, base = compiled(tmp_path)
+    slips = ("kg/m^3; seeds are", "points up", "planters sow", "domain.box spans", "no [[sensors]]")
+    assert not [w for w in base.warnings if any(s in w for s in slips)], base.warnings
+    (tmp_path / "slip").mkdir()
+    _, info = compiled(tmp_path / "slip", overrides=override)
+    told = [w for w in info.warnings if says in w]
+    assert len(told) == 1, info.warnings
