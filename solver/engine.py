@@ -5,7 +5,8 @@ Python drives, Numba steps. `simulate` validates the model, resolves the scene's
 once per part, and then alternates between
 
 * Python, at chunk boundaries (frames, births, events, capacity overflow): births (a seed whose
-  birth spot overlaps a live seed waits, retried every `BIRTH_RETRY_STEPS`), compaction of the
+  birth spot overlaps a live seed, or lies within its bounding radius of a moving part's wall,
+  waits, retried every `BIRTH_RETRY_STEPS`), compaction of the
   removed seeds out of the live arrays (cost follows the live count; `ids` maps back to the
   original index), sensor events to `on_events`, frames to `on_frame`, the kinetic-energy
   watchdog, `stop()`;
@@ -82,6 +83,7 @@ DEEP_OVERLAP_FRACTION = 0.2  # overlap watchdog, fraction of the smaller semi-ax
 ENERGY_BLOWUP_FACTOR = 100.0
 AABB_DTH = 0.05             # [rad] angle quantum of the per-seed reference box (see _advance_range)
 BIRTH_RETRY_STEPS = 100
+BIRTH_WALL_SPACING = 0.1  # moving walls sampled every 0.1 of the smallest bounding radius (births)
 MAX_CHUNK_STEPS = 5000
 JAM_LIMIT = 0.1             # on_jam = "remove": fail when more than this fraction of the seeds born
 JAM_MIN = 5                 # ... and more than this many seeds have jammed
@@ -538,6 +540,13 @@ class _Setup:
             raise SolverError(f"Model.wall_compliant: expected shape ({W},), got {wall_compliant.shape}")
         self.WG = (wall_kind, wall_params, wall_part, wmat, ginfo, gstart, gwall, wall_joint,
                    wall_compliant)
+        # the walls of moving parts as points in their part's frame, for the birth test: a seed
+        # is born only where no wall has moved in since the feed's places were checked (t = 0)
+        rbmin = float(rb.min()) if N else 1e-3
+        self.birth_walls = [(p, _wall_points(wall_kind[wall_part == p], wall_params[wall_part == p],
+                                             BIRTH_WALL_SPACING * rbmin))
+                            for p in np.flatnonzero(self.pmoving)]
+        self.birth_wall_slack = BIRTH_WALL_SPACING * rbmin
         self.ppose = np.zeros((P, 6))
         self.pcs = np.zeros((P, 2))
         self.pcs[:, 0] = 1.0
@@ -607,6 +616,56 @@ def _energy(live: Live, g) -> tuple:
     ke = 0.5 * live.mass * (live.vel**2).sum(axis=1) + 0.5 * live.inertia * live.omega**2
     pe = -live.mass * (live.pos @ g)
     return float(ke.sum()), float(pe.sum()), int(np.argmax(ke))
+
+
+def _wall_points(kind, params, spacing: float) -> np.ndarray:
+    """(K, 2) [m] points along walls (solver.model rows) at most `spacing` apart along each curve,
+    both ends included: a point's distance to the walls is within spacing / 2 of the sampled one."""
+    pts = [np.zeros((0, 2))]
+    for k, q in zip(kind, params):
+        if k == 0:
+            length = math.hypot(q[2] - q[0], q[3] - q[1])
+            t = np.linspace(0.0, 1.0, max(2, int(math.ceil(length / spacing)) + 1))
+            pts.append(np.column_stack([q[0] + t * (q[2] - q[0]), q[1] + t * (q[3] - q[1])]))
+        elif k == 1:
+            a0, a1 = q[3], q[4]
+            span = (a1 - a0) % (2.0 * math.pi) or 2.0 * math.pi
+            a = a0 + np.linspace(0.0, span, max(2, int(math.ceil(q[2] * span / spacing)) + 1))
+            pts.append(np.column_stack([q[0] + q[2] * np.cos(a), q[1] + q[2] * np.sin(a)]))
+        else:
+            mx, my, ratio = q[2], q[3], q[4]
+            t0, t1 = q[5], q[6]
+            span = (t1 - t0) % (2.0 * math.pi) or 2.0 * math.pi
+            big = math.hypot(mx, my)  # the longest way round per radian
+            t = t0 + np.linspace(0.0, span, max(2, int(math.ceil(big * span / spacing)) + 1))
+            c, s = np.cos(t), np.sin(t)
+            pts.append(np.column_stack([q[0] + mx * c - ratio * my * s, q[1] + my * c + ratio * mx * s]))
+    return np.concatenate(pts)
+
+
+def _moving_part_frames(setup, t: float) -> list:
+    """[((cos, sin, cx, cy, off_x, off_y), points), ...] of the moving parts at time t [s]."""
+    from solver.motion import part_pose
+
+    m = setup.model
+    pose = part_pose(t, m.part_motion, np.asarray(m.part_t).reshape(setup.P, -1),
+                     np.asarray(m.part_omega).reshape(setup.P, -1),
+                     np.asarray(m.part_vel).reshape(setup.P, -1, 2))
+    out = []
+    for p, pts in setup.birth_walls:
+        cx, cy = setup.part_center[p]
+        out.append(((math.cos(pose[p, 0]), math.sin(pose[p, 0]), cx, cy, pose[p, 1], pose[p, 2]), pts))
+    return out
+
+
+def _near_points(x, frame, pts, r: float) -> bool:
+    """Whether world point x [m] lies within r [m] of `pts` (a part's frame, `_moving_part_frames`)."""
+    if pts.shape[0] == 0:
+        return False
+    c, s, cx, cy, ox, oy = frame
+    ux, uy = x[0] - cx - ox, x[1] - cy - oy  # into the part frame: R(-phi)(x - c - offset) + c
+    xl, yl = c * ux + s * uy + cx, -s * ux + c * uy + cy
+    return bool(((pts[:, 0] - xl) ** 2 + (pts[:, 1] - yl) ** 2).min() < r * r)
 
 
 # ============================================================================ driver
@@ -733,8 +792,12 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
         occ_shape = live.shape[keep_alive]
         occ_disc = live.isdisc[keep_alive]
         new = []
+        moved = _moving_part_frames(setup, step * setup.dt) if setup.birth_walls and step > 0 else ()
         for i in due:
             p = last["pos"][i]
+            if any(_near_points(p, frame, pts, rb[i] + setup.birth_wall_slack)
+                   for frame, pts in moved):
+                continue  # a moving part's wall is where it would be born: wait, as for a seed
             if step > 0 and occ_pos.shape[0]:
                 d = np.hypot(occ_pos[:, 0] - p[0], occ_pos[:, 1] - p[1])
                 near = np.nonzero(d < occ_rb + rb[i])[0]

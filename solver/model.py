@@ -82,7 +82,8 @@ class Model:
         vel: (N, 2) float64 [m/s] initial velocity.
         omega: (N,) float64 [rad/s] initial angular velocity.
         t_birth: (N,) float64 [s] time the seed enters (0 for seeds present at the start). A seed
-            whose birth place is occupied waits until it is free.
+            whose birth place is occupied (by a seed, or by a moving part's wall) waits until it
+            is free.
 
     Walls (index w in [0, W)):
         wall_kind: (W,) int64, one of WALL_*.

@@ -167,6 +167,34 @@ def test_birth_waits_while_the_spot_is_occupied():
     assert res2.counters["born"] == 2
 
 
+@pytest.mark.parametrize("shape", [None, [[0.0035, 0.0025, 3.0, 3.0]]], ids=["disc", "superellipse"])
+def test_birth_waits_while_a_moving_wall_covers_the_spot(shape):
+    """A feed's places are checked against the walls at t = 0; a part that moves in later (a
+    slide, a wheel's tooth) covered a place, and the seed due there was born across its wall and
+    stopped the run as a "jam". A bar 20 mm long at the spot's height slides left at 1 m/s: it
+    covers the spot (x = 0) from t = 10 ms to 30 ms, so the seed due at 15 ms waits until the
+    bar's right end is a bounding radius past it (t = 30 ms + r_b / (1 m/s)), then is born on
+    the first retry after that (every BIRTH_RETRY_STEPS = 1 ms here)."""
+    from solver.engine import BIRTH_RETRY_STEPS
+    from solver.model import MOTION_TRANSLATE
+    from solver.shapes import bounding_radius
+
+    y = 0.05
+    bar = (WALL_SEGMENT, 0.01, y, 0.03, y)
+    parts = [dict(motion=0), dict(motion=MOTION_TRANSLATE, t=[0.0], vel=[[-1.0, 0.0]])]
+    m = make_model([[0.0, y]], shape=shape, t_birth=[0.015], walls=[bar], wall_part=[1], parts=parts,
+                   gravity=(0.0, 0.0), duration=0.04, output_interval=0.0005)
+    frames = []
+    res = simulate(m, on_frame=frames.append)
+    assert res.status == "finished" and res.counters["born"] == 1, res.message
+    rb = R if shape is None else float(bounding_radius(np.asarray(shape))[0])
+    born = min(f.t for f in frames if f.alive[0])
+    clear = 0.03 + rb  # [s]: the bar's right end a bounding radius left of the spot
+    retry = BIRTH_RETRY_STEPS * m.dt
+    assert clear - 1e-9 < born <= clear + retry + m.output_interval + 1e-9, born
+    assert all(np.hypot(*(f.pos[0] - [0.0, y])) < 1e-12 for f in frames if f.alive[0])  # untouched
+
+
 def test_sensor_event_time_in_free_fall():
     h = 0.1
     m = make_model([[0.0, h]], sensors=[(-0.01, 0.0, 0.01, 0.0)], sensor_remove=[False],
