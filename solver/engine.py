@@ -56,7 +56,7 @@ from solver.forces import EXT_CACHE, _gather_pairs, _pair_rows, _wall_rows, damp
 from solver.integrate import (_commit_one, _kick_predict_par, _kick_predict_range, _predict_par,
                               _predict_range)
 from solver.model import NORMAL_AREA, NORMAL_HERTZ, NORMAL_LINEAR, Model
-from solver.motion import _part_pose, prepare_motion
+from solver.motion import _part_pose, part_pose, prepare_motion
 from solver.sensors import EV_COLS, _end_of_step
 from solver.shapes import _aabb_half_cs
 from solver.walls import JOINT_MAX, wall_joints
@@ -645,8 +645,6 @@ def _wall_points(kind, params, spacing: float) -> np.ndarray:
 
 def _moving_part_frames(setup, t: float) -> list:
     """[((cos, sin, cx, cy, off_x, off_y), points), ...] of the moving parts at time t [s]."""
-    from solver.motion import part_pose
-
     m = setup.model
     pose = part_pose(t, m.part_motion, np.asarray(m.part_t).reshape(setup.P, -1),
                      np.asarray(m.part_omega).reshape(setup.P, -1),
