@@ -101,11 +101,18 @@ def _default_out(scene_path: Path) -> Path:
     return candidate
 
 
+#: a stop signal repeated within this many seconds is the same request (a sweep's worker gets the
+#: terminal's Ctrl-C and the one its sweep forwards), not a second Ctrl-C
+STOP_REPEAT_S = 1.0
+
+
 class _StopFlag:
-    """Set by SIGINT/SIGTERM; the engine polls it between chunks and returns cleanly."""
+    """Set by SIGINT/SIGTERM; the engine polls it between chunks and returns cleanly. A second
+    signal (more than STOP_REPEAT_S after the first) raises KeyboardInterrupt: stop at once."""
 
     def __init__(self, quiet: bool = True, also=None) -> None:
         self.raised = False
+        self._t_raised = 0.0
         self.quiet = quiet
         self.also = also  # another stop request to honour (a sweep worker's Ctrl-C)
         self._old: dict = {}
@@ -114,9 +121,12 @@ class _StopFlag:
         return self.raised or (self.also is not None and bool(self.also()))
 
     def _handler(self, signum, frame):  # noqa: ARG002 - signal signature
-        if self.raised:  # a second Ctrl-C: the user insists
-            raise KeyboardInterrupt
+        if self.raised:
+            if time.monotonic() - self._t_raised < STOP_REPEAT_S:
+                return  # the same stop, delivered twice
+            raise KeyboardInterrupt  # a second Ctrl-C: the user insists
         self.raised = True
+        self._t_raised = time.monotonic()
         if not self.quiet:  # the engine may still be compiling (minutes from an empty cache)
             print("\nseedsim: stopping at the next chunk of steps (after compiling, on a first run); "
                   "Ctrl-C again stops at once", file=sys.stderr, flush=True)

@@ -498,20 +498,25 @@ def _sigint_raises():
         return None
 
 
-def _sigterm_stops(pool) -> object:
+def _signal_workers(pool) -> None:
+    """A SIGINT to each of the pool's worker processes: the Ctrl-C they act on."""
+    import signal
+
+    for pid in list(getattr(pool, "_processes", None) or ()):
+        try:
+            os.kill(pid, signal.SIGINT)
+        except OSError:  # already gone
+            pass
+
+
+def _sigterm_stops() -> object:
     """SIGTERM (``kill``, a batch system's time limit) to this main process stops the sweep as
-    Ctrl-C does. It used to kill only this process: its workers ran on, orphaned, and no
-    sweep_results.json was written. The handler hands the workers a SIGINT (they get no Ctrl-C
-    from a terminal here), so their running variants stop as "interrupted", then raises
-    KeyboardInterrupt here. Returns the old handler (None off the main thread)."""
+    Ctrl-C does (KeyboardInterrupt here; that path tells the workers). It used to kill only this
+    process: its workers ran on, orphaned, and no sweep_results.json was written. Returns the old
+    handler (None off the main thread)."""
     import signal
 
     def _term(signum, frame):  # noqa: ARG001 - signal signature
-        for pid in list(getattr(pool, "_processes", None) or ()):
-            try:
-                os.kill(pid, signal.SIGINT)
-            except OSError:  # already gone
-                pass
         raise KeyboardInterrupt
 
     try:
@@ -623,21 +628,25 @@ def run_sweep(sweep_file, *, out=None, workers=None, scheduler=None, max_steps=N
                                    initializer=_init_worker)
         futs = []
         old_sigint = _sigint_raises()
-        old_sigterm = _sigterm_stops(pool)
+        old_sigterm = _sigterm_stops()
         try:
             futs = [pool.submit(run_variant, str(base), v, d, max_steps, report) for v, d in jobs]
             for fut in as_completed(futs):
                 note(fut.result())
         except KeyboardInterrupt:
-            # Ctrl-C: no queued variant starts; the running ones stop as "interrupted" (the terminal
-            # sends them the same SIGINT) or finish, and what is known is kept
+            # Ctrl-C: no queued variant starts; the running ones stop as "interrupted" or finish,
+            # and what is known is kept. The workers are told here: a terminal's Ctrl-C reaches
+            # them too, but a SIGINT or SIGTERM sent to this process alone does not (a repeat
+            # within STOP_REPEAT_S is one request to them)
+            _signal_workers(pool)
             if not quiet:
                 print("\nseedsim: stopping the sweep: no queued variant starts, the running ones stop at "
                       "their next chunk of steps (after compiling, on a first run); Ctrl-C again stops "
                       "at once", file=sys.stderr, flush=True)
             try:
                 pool.shutdown(wait=True, cancel_futures=True)
-            except KeyboardInterrupt:  # a second Ctrl-C: stop waiting for the workers
+            except KeyboardInterrupt:  # a second Ctrl-C: the workers stop at once, as asked
+                _signal_workers(pool)
                 pool.shutdown(wait=False, cancel_futures=True)
             done = {r.name for r in results}
             for (v, d), fut in zip(jobs, futs):

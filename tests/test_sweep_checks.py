@@ -361,11 +361,15 @@ def test_a_sweep_writes_only_into_its_own_directory(tmp_path):
     assert r.returncode == 0 and "not rerun" in r.stdout, r.stdout + r.stderr
 
 
-def test_sigterm_stops_a_sweep_and_its_workers(tmp_path):
+@pytest.mark.parametrize("signame", ["SIGTERM", "SIGINT"])
+def test_a_signal_to_the_sweep_alone_stops_it_and_its_workers(tmp_path, signame):
     """SIGTERM to the sweep alone (``kill``, a batch system's time limit) killed only the main
     process: its workers ran on, orphaned at ~80 % CPU each, and no sweep_results.json was
-    written. Now the workers are told to stop, the running variants end "interrupted", the queued
-    one does not start, the results are kept, and no worker outlives the sweep."""
+    written. A SIGINT to the main process alone (``kill -INT``, not a terminal's Ctrl-C to the
+    group) let the running and the queued variants run to the end, and a second one left the
+    sweep waiting for its workers. Now the workers are told to stop, the running variants end
+    "interrupted", the queued one does not start, the results are kept, and no worker outlives
+    the sweep."""
     import os
     import signal
     import subprocess
@@ -395,7 +399,7 @@ def test_sigterm_stops_a_sweep_and_its_workers(tmp_path):
                and _ppid(p) == proc.pid and "spawn_main" in _cmdline(p)]
     assert len(workers) == 2, workers
     t0 = time.time()
-    proc.send_signal(signal.SIGTERM)  # to the sweep alone, not its process group
+    proc.send_signal(getattr(signal, signame))  # to the sweep alone, not its process group
     try:
         _, err = proc.communicate(timeout=120)
         alive = [pid for pid in workers if Path(f"/proc/{pid}").exists()]
