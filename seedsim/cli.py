@@ -200,7 +200,7 @@ def run(
     if no_output and out is not None:
         raise _fail(f"--no-output and --out {out}: choose one (--no-output keeps nothing)")
     if resume is not None:
-        given = [name for name, value in (("a SCENE file", scene is not None), ("--out", out is not None),
+        given = [name for name, value in (("SCENE file", scene is not None), ("--out", out is not None),
                                           ("--duration", duration is not None), ("--seed", seed is not None),
                                           ("--set", bool(sets)), ("--no-output", no_output),
                                           ("--overwrite", overwrite)) if value]
@@ -277,6 +277,9 @@ def report(
                                      f"seedsim report {run_dir}")
     for p in problems:  # the page says it too; a damaged file should not pass unseen
         typer.echo(f"seedsim: warning: report: {p}", err=True)
+    summary = pipeline.seeding_summary(run_dir)
+    if summary:
+        typer.echo(summary)
     typer.echo(f"report: {path}")
 
 
@@ -346,7 +349,8 @@ def sweep(
     sweep_file: Path = typer.Argument(..., help="Sweep file (TOML): a base scene and variants."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Sweep directory."),
     workers: Optional[int] = typer.Option(None, "--workers", "-j",
-                                          help="Local worker processes (default: cores)."),
+                                          help="Local worker processes (default: the sweep file's "
+                                               "workers, else the cores)."),
     scheduler: Optional[str] = typer.Option(None, "--scheduler",
                                             help="Dask scheduler address, e.g. tcp://host:8786."),
     max_steps: Optional[int] = typer.Option(None, "--max-steps", min=1, help="Stop each run after N steps."),

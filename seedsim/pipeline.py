@@ -10,6 +10,7 @@ interrupted run from its last checkpoint to the same result as an uninterrupted 
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import platform
 import shutil
@@ -451,6 +452,7 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
                   counters=dict(result.counters), timings=timings, wall_s=wall, jams=jams, **extra)
     outcome = RunOutcome(status=status, message=message, run_dir=run_dir, steps=int(result.steps),
                          t_end=float(result.t_end), counters=dict(result.counters), wall_s=wall)
+    summary = None
     if report and status in ("finished", "failed", "interrupted"):
         try:
             # Ctrl-C asks to stop now: the interrupted run's report skips the animation (seconds
@@ -461,6 +463,7 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
                     "(and so does the run's --resume)."))
             else:
                 build_report(run_dir, quiet=quiet)
+            summary = seeding_summary(run_dir)
         except KeyboardInterrupt:
             outcome.report_interrupted = True
     if tmp_root is not None:
@@ -468,6 +471,11 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
         outcome.run_dir = None
     elif not quiet:
         print(f"run directory: {run_dir}  ({status}; {result.steps} steps, {wall:.1f} s)")
+        if status == "finished" and result.t_end < model.duration - 0.5 * model.dt:
+            print(f"stopped at t = {result.t_end:.4g} s of {model.duration:g} s (--max-steps); "
+                  f"continue with: seedsim run --resume {run_dir}")
+    if summary and not quiet:
+        print(summary)
     if jams and not quiet:
         print(f"{len(jams)} seed(s) jammed and taken out (run.json \"jams\"); first: "
               f"{jams[0]['message']}")
@@ -536,6 +544,23 @@ def _drop_report_files(run_dir: Path) -> None:
     names += [f"animation.{f}" for f in ANIMATION_FORMATS]
     for name in names:
         (run_dir / name).unlink(missing_ok=True)
+
+
+def seeding_summary(run_dir) -> str | None:
+    """One line of the report's figures for the terminal, from stats.json (None without one):
+    seeds counted, the three indices, the spacing CV and the standard's verdict."""
+    p = Path(run_dir) / "stats.json"
+    try:
+        st = json.loads(p.read_text())
+        failed = [c["index"].split(".")[-1].replace("_index", "").replace("_", " ")
+                  for c in st.get("checks") or () if not c.get("pass", True)]
+        standard = (st.get("thresholds") or {}).get("standard", "")
+        verdict = f"{standard}: " + (f"fails on {', '.join(failed)}" if failed else "passes")
+        return (f"seeding: {st['n_events']} seeds counted, QFI {st['quality_of_feed_index']:.1f} %, "
+                f"miss {st['miss_index']:.1f} %, multiples {st['multiples_index']:.1f} %, spacing CV "
+                f"{st['cv_spacing']:.1f} % ({verdict})")
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        return None
 
 
 def build_report(run_dir, *, formats=None, fps=None, size=None, quiet=True, standard=None,

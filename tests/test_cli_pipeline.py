@@ -159,6 +159,9 @@ def test_run_report_export_compare(tmp_path):
     assert r.returncode == 0, r.stderr
     html = (out / "report.html").read_text()
     assert "http://" not in html and "https://" not in html
+    # 20 ms: no seed reaches the sensor yet, so the terminal gets no figures (the page says why)
+    assert json.loads((out / "stats.json").read_text())["n_events"] == 0
+    assert not [ln for ln in r.stdout.splitlines() if ln.startswith("seeding: ")], r.stdout
 
     r = seedsim("export", out, "--vtk", "--csv", "-o", tmp_path / "exp")
     assert r.returncode == 0, r.stderr

@@ -368,7 +368,7 @@ def test_nothing_of_the_users_is_ever_deleted(tmp_path):
     before = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*"))
 
     for extra, named in ((["--no-output"], "--no-output"), (["--duration", "0.5"], "--duration"),
-                         (["--set", "parts.wheel.motion.rpm=60"], "--set"), ([str(scene)], "a SCENE file")):
+                         (["--set", "parts.wheel.motion.rpm=60"], "--set"), ([str(scene)], "SCENE file")):
         r = seedsim("run", "--resume", run, *extra, "-q")
         assert r.returncode == 2, (extra, r.stdout, r.stderr)
         lines = r.stderr.strip().splitlines()
@@ -405,9 +405,10 @@ def test_a_run_stopped_by_max_steps_resumes_to_the_full_run(tmp_path):
     scene = tiny_scene(tmp_path, count=8, duration=0.01)
     ref, cut = tmp_path / "ref", tmp_path / "cut"
     assert seedsim("run", scene, "-o", ref, "-q", "--no-report").returncode == 0
-    r = seedsim("run", scene, "-o", cut, "-q", "--no-report", "--max-steps", 50)
+    r = seedsim("run", scene, "-o", cut, "--no-report", "--max-steps", 50)
     assert r.returncode == 0, r.stderr
     assert json.loads((cut / "run.json").read_text())["steps"] == 50
+    assert f"(--max-steps); continue with: seedsim run --resume {cut}" in r.stdout, r.stdout
     r = seedsim("run", "--resume", cut, "-q", "--no-report")
     assert r.returncode == 0, r.stderr
     meta, full = (json.loads((d / "run.json").read_text()) for d in (cut, ref))
@@ -449,3 +450,25 @@ def test_seeds_a_feed_could_not_place_are_named_after_the_run(tmp_path):
     said = [ln for ln in r.stderr.splitlines() if "were not born" in ln]
     assert len(said) == 1 and f": {8 - born} of the 8 seeds due by t = 0.01 s were not born" in said[0], r.stderr
     assert said[0].removeprefix("seedsim: warning: ") in meta["warnings"]
+
+
+def test_run_and_report_print_the_seeding_figures(tmp_path):
+    """`run` and `report` printed no figure: the seed count and the indices were only in
+    stats.json and the page. Now one line gives them and the standard's verdict, the same
+    numbers as stats.json."""
+    from reports.synthetic import write_synthetic_run
+
+    run = tmp_path / "syn"
+    write_synthetic_run(run, n_seeds=40, n_frames=20, dt_frame=0.05)
+    r = seedsim("report", run, "--formats", "gif", "--size", "160x120")
+    assert r.returncode == 0, r.stderr
+    st = json.loads((run / "stats.json").read_text())
+    failed = [c["index"] for c in st["checks"] if not c["pass"]]
+    names = {"quality_of_feed_index": "quality of feed", "multiples_index": "multiples",
+             "miss_index": "miss", "gbt6973.cv_qualified": "cv qualified"}
+    verdict = f"fails on {', '.join(names[k] for k in failed)}" if failed else "passes"
+    assert r.stdout.splitlines()[0] == (
+        f"seeding: {st['n_events']} seeds counted, QFI {st['quality_of_feed_index']:.1f} %, miss "
+        f"{st['miss_index']:.1f} %, multiples {st['multiples_index']:.1f} %, spacing CV "
+        f"{st['cv_spacing']:.1f} % ({st['thresholds']['standard']}: {verdict})"), r.stdout
+    assert st["n_events"] > 10
