@@ -121,7 +121,7 @@ def _not_a_drawing(path: Path) -> str:
 def inspect(
     drawing: Path = typer.Argument(..., help="DXF drawing of a seed meter."),
     units: Optional[str] = typer.Option(None, "--units", "-u",
-                                        help="Units of a unitless drawing: mm, cm, m, in, ft."),
+                                        help="Units of a unitless drawing: mm, cm, m, in, ft (also um, yd, mi, km, mil)."),
     as_json: bool = typer.Option(False, "--json", help="Print the per-layer summary as JSON."),
     png: Optional[Path] = typer.Option(None, "--png", help="Write a picture of the drawing."),
 ) -> None:
