@@ -445,7 +445,8 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
         extra["segments"] = int(meta.get("segments") or 1) + 1
     unborn = _unborn_warning(scene.label, model, info, result)
     if unborn is not None:  # the report shows run.json's warnings too
-        extra["warnings"] = list(writer.meta.get("warnings") or []) + [unborn]
+        earlier = [w for w in writer.meta.get("warnings") or [] if "were not born:" not in w]
+        extra["warnings"] = earlier + [unborn]  # a resumed run's count replaces its last one
         if not quiet:
             print(f"seedsim: warning: {unborn}", file=sys.stderr)
     writer.finish(status, message, steps=int(result.steps), t_end=float(result.t_end),
