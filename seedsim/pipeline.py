@@ -104,7 +104,7 @@ def _default_out(scene_path: Path) -> Path:
 
 #: a stop signal repeated within this many seconds is the same request (a sweep's worker gets the
 #: terminal's Ctrl-C and the one its sweep forwards), not a second Ctrl-C
-STOP_REPEAT_S = 1.0
+STOP_REPEAT_S = 0.5
 
 
 class _StopFlag:
