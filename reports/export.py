@@ -18,14 +18,13 @@ particle per frame (SI units, full float precision).
 from __future__ import annotations
 
 import base64
-import os
 from pathlib import Path
 
 import numpy as np
 
 from reports import ReportError
 from reports.animate import _place_walls, superellipse_outline, wall_polylines
-from reports.run_io import open_run
+from reports.run_io import atomic_text, open_run
 
 __all__ = ["export_vtk", "export_csv", "write_vtu", "CSV_HEADER", "VTK_POLYGON", "VTK_LINE"]
 
@@ -88,20 +87,9 @@ def write_vtu(path, points: np.ndarray, connectivity: np.ndarray, offsets: np.nd
         + "<CellData>" + "".join(cd) + "</CellData>\n"
         "</Piece>\n</UnstructuredGrid>\n</VTKFile>\n"
     )
-    _write_atomic(path, xml)
+    with atomic_text(path, encoding="ascii") as fh:  # an export cut off leaves whole files only
+        fh.write(xml)
     return path
-
-
-def _write_atomic(path: Path, text: str) -> None:
-    """Write `text` to `path` through a temporary file beside it and os.replace: an export cut off
-    (Ctrl-C, a full disk) leaves whole files or none, never a half-written one."""
-    tmp = path.with_name(f".{path.name}.tmp")
-    try:
-        tmp.write_text(text, encoding="ascii")
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
 
 
 def _frames(run, stride: int, max_frames: int | None) -> list[int]:
@@ -181,7 +169,8 @@ def export_vtk(run_dir, out_dir=None, *, stride: int = 1, max_frames: int | None
         lines.append(f'<DataSet timestep="{t!r}" group="" part="1" name="walls" file="{walls}"/>')
     lines += ["</Collection>", "</VTKFile>", ""]
     pvd = out / "run.pvd"
-    _write_atomic(pvd, "\n".join(lines))
+    with atomic_text(pvd, encoding="ascii") as fh:
+        fh.write("\n".join(lines))
     return pvd
 
 
@@ -200,22 +189,16 @@ def export_csv(run_dir, path=None, *, stride: int = 1, alive_only: bool = False)
     pid = np.arange(n)
     fmt = "%d,%.17g,%d,%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g"
     frames = _frames(run, stride, None)
-    tmp = path.with_name(f".{path.name}.tmp")  # whole or not at all, as the .vtu files
-    try:
-        with open(tmp, "w", encoding="ascii") as fh:
-            fh.write(CSV_HEADER + "\n")
-            for i in frames:
-                fr = run.frame(i)
-                table = np.column_stack([
-                    np.full(n, i), np.full(n, fr.t), pid, fr.alive.astype(np.int64),
-                    fr.pos[:, 0], fr.pos[:, 1], fr.theta, fr.vel[:, 0], fr.vel[:, 1], fr.omega,
-                ])
-                if alive_only:
-                    table = table[fr.alive]
-                if table.shape[0]:
-                    np.savetxt(fh, table, fmt=fmt)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    with atomic_text(path, encoding="ascii") as fh:  # whole or not at all, as the .vtu files
+        fh.write(CSV_HEADER + "\n")
+        for i in frames:
+            fr = run.frame(i)
+            table = np.column_stack([
+                np.full(n, i), np.full(n, fr.t), pid, fr.alive.astype(np.int64),
+                fr.pos[:, 0], fr.pos[:, 1], fr.theta, fr.vel[:, 0], fr.vel[:, 1], fr.omega,
+            ])
+            if alive_only:
+                table = table[fr.alive]
+            if table.shape[0]:
+                np.savetxt(fh, table, fmt=fmt)
     return path

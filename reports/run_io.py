@@ -35,6 +35,7 @@ import json
 import math
 import os
 import shutil
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Iterable, Iterator, NamedTuple
 
@@ -55,6 +56,7 @@ __all__ = [
     "EVENT_FIELDS",
     "EVENT_DTYPE",
     "write_json_atomic",
+    "atomic_text",
     "to_jsonable",
 ]
 
@@ -143,18 +145,32 @@ def to_jsonable(value: Any) -> Any:
     return str(value)
 
 
-def write_json_atomic(path: Path | str, data: dict) -> None:
-    """Write `data` as JSON to `path` atomically (tmp file in the same directory + os.replace).
-
-    Non-finite floats become null (the file is strict JSON)."""
+@contextmanager
+def atomic_text(path: Path | str, *, encoding: str = "utf-8", fsync: bool = False):
+    """A text file handle whose content becomes `path` only when the block ends without error
+    (tmp file in the same directory + os.replace): a write cut off by Ctrl-C, an error or a full
+    disk leaves the old file or none, never half of a new one, and no tmp file behind."""
     path = Path(path)
     tmp = path.with_name(path.name + ".tmp")
+    try:
+        with open(tmp, "w", encoding=encoding) as fh:
+            yield fh
+            if fsync:
+                fh.flush()
+                os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def write_json_atomic(path: Path | str, data: dict) -> None:
+    """Write `data` as JSON to `path` atomically (`atomic_text`, synced to disk).
+
+    Non-finite floats become null (the file is strict JSON)."""
     text = json.dumps(to_jsonable(data), indent=2, ensure_ascii=False, allow_nan=False)
-    with open(tmp, "w", encoding="utf-8") as fh:
+    with atomic_text(path, fsync=True) as fh:
         fh.write(text + "\n")
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
 
 
 def _read_json(path: Path) -> dict:

@@ -127,9 +127,7 @@ def test_ctrl_c_during_an_export_leaves_whole_files_and_says_so(tmp_path):
         time.sleep(0.02)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
-    if proc.returncode == 0:
-        pytest.skip("the export finished before the interrupt arrived (machine too fast)")
-    assert proc.returncode == 130, err
+    assert proc.returncode == 130, err  # 20 of 8000 files written: the export cannot have ended
     assert err.strip().splitlines() == [
         f"seedsim: interrupted; {out} holds the files written so far (no run.pvd before the last "
         f"frame): export again to complete it"], err
