@@ -19,10 +19,11 @@ What it does, in order:
        dt above the engine's limit (`solver.timestep.DT_SAFETY`) is a SceneError stating the limit.
 
 `CompileInfo` (a dict with attribute access) carries what the report and run.json need and the
-solver does not: ``cells``, ``wheel_rpm``, ``wheel_part``, ``forward_speed_kmh``, ``formats``,
-``drawing_summary``, ``scene_dict`` (resolved scene, JSON-serialisable), ``report_sensor`` (the
-sensor the report counts: ``[report] sensor``, or the only sensor, or None), plus ``dt``, ``dt_limit``,
-``kn_max``, ``part_layers``, ``feed_capacity``, ``presets``.
+solver does not: ``cells``, ``wheel_rpm``, ``release_rate`` (``[report] release_rate``
+[seeds/s] or None), ``wheel_part``, ``forward_speed_kmh``, ``formats``, ``drawing_summary``,
+``scene_dict`` (resolved scene, JSON-serialisable), ``report_sensor`` (the sensor the report
+counts: ``[report] sensor``, or the only sensor, or None), plus ``dt``, ``dt_limit``, ``kn_max``,
+``part_layers``, ``feed_capacity``, ``presets``.
 """
 
 from __future__ import annotations
@@ -697,16 +698,18 @@ def compile_scene(scene: Scene):
 
     # report settings
     wheel = spec.report.wheel
+    release_rate = spec.report.release_rate
     if wheel is None:
         rotating = [p for p, ps in spec.parts.items() if ps.motion.kind == "rotate"]
         if len(rotating) > 1:  # its speed and cells set the theoretical spacing: never guess
             raise SceneError(f"{label}: report.wheel: several rotating parts "
                              f"({', '.join(rotating)}); say which one is the seed wheel")
         wheel = rotating[0] if rotating else None
-        if wheel is None:
+        if wheel is None and release_rate is None:
             warnings.append(f"{label}: no rotating part: the report's spacing statistics are judged "
                             f"by a seed wheel's speed and cells (Xr = v / (rpm/60 cells)), so this "
-                            f"run's report will have none")
+                            f"run's report will have none; give report.release_rate [seeds/s] for a "
+                            f"meter without a seed wheel")
     cells = spec.report.cells
     if cells == "auto":
         if wheel is None:
@@ -718,7 +721,7 @@ def compile_scene(scene: Scene):
             found = detect_center(arcs)
             cells = count_cells(prims_by_part[wheel],
                                 found[0] if found is not None else part_center[p])
-            if cells is None:
+            if cells is None and release_rate is None:
                 raise SceneError(f'{label}: report.cells: "auto" found no repeated cell feature on '
                                  f'part "{wheel}" (layers {", ".join(scene.part_layers[wheel])}); '
                                  "give cells = <number of cells>")
@@ -732,6 +735,12 @@ def compile_scene(scene: Scene):
             warnings.append(f"{label}: parts.{wheel}.motion: the report judges every spacing by the "
                             f"wheel's speed after its last knot, {wheel_rpm:g} r/min (Xr = v / (rpm/60 "
                             f"cells)); seeds sown while it ran at another speed are judged by it too")
+    if release_rate is not None and wheel_rpm and cells:
+        wheel_rate = wheel_rpm / 60.0 * cells
+        if abs(release_rate - wheel_rate) > 1e-6 * wheel_rate:
+            warnings.append(f"{label}: report.release_rate = {release_rate:g} seeds/s is not the "
+                            f"wheel's {wheel_rpm:g} r/min × {cells} cells / 60 = {wheel_rate:g} "
+                            f"seeds/s; the report judges the spacings by report.release_rate")
 
     scene_dict = scene.to_dict()
     scene_dict["drawing"]["file"] = str(scene.drawing_path)
@@ -756,13 +765,14 @@ def compile_scene(scene: Scene):
         "feeds": [{"seeds": int(np.sum(placed.feed == i)), "capacity": placed.capacity[i]}
                   for i in range(len(spec.feeds))],
         "domain": domain.tolist(),
-        "cells": cells, "wheel": wheel, "wheel_rpm": wheel_rpm,
+        "cells": cells, "wheel": wheel, "wheel_rpm": wheel_rpm, "release_rate": release_rate,
     }
     report_sensor = spec.report.sensor
     if report_sensor is None and len(sensor_names) == 1:
         report_sensor = sensor_names[0]
     info = CompileInfo(
-        cells=cells, wheel_rpm=wheel_rpm, wheel_part=wheel, report_sensor=report_sensor,
+        cells=cells, wheel_rpm=wheel_rpm, release_rate=release_rate, wheel_part=wheel,
+        report_sensor=report_sensor,
         forward_speed_kmh=spec.report.forward_speed_kmh, formats=list(spec.report.formats),
         standard=spec.report.standard, direction=spec.report.direction,
         flow_window=spec.report.flow_window,

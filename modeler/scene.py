@@ -512,7 +512,8 @@ class RunSpec(Spec):
 
 
 class ReportSpec(Spec):
-    """``[report]``: forward speed [km/h], cells per revolution, animation formats, wheel part,
+    """``[report]``: forward speed [km/h], cells per revolution, nominal release rate [seeds/s]
+    (default the wheel's rpm/60 × cells), animation formats, wheel part,
     sensor, the standard whose limits the indices are judged by (a name of
     `reports.standards.STANDARDS`, checked by the pipeline; default JB/T 10293), the crossing
     direction counted (``"down"``, ``"majority"``, ``"both"``, +1 or -1; see `reports.stats`) and
@@ -520,6 +521,9 @@ class ReportSpec(Spec):
 
     forward_speed_kmh: Positive = 8.0
     cells: Union[Literal["auto"], int_ranged(1)] = "auto"
+    # nominal seeds per second [1/s] (one per cell): Xr = v / release_rate. Default: the seed
+    # wheel's rpm/60 × cells; needed for a meter without one (a belt: speed / hole pitch)
+    release_rate: Optional[Positive] = None
     formats: list[Literal["mp4", "gif"]] = ["mp4", "gif"]
     wheel: Optional[str] = None
     sensor: Optional[str] = None

@@ -83,7 +83,8 @@ def collect(run_dirs, labels=None, standard: str | None = None) -> list[dict]:
             names = run.sensor_names if run.has_trajectory else []
             st = compute_stats(
                 run.events(), forward_speed_kmh=cfg["forward_speed_kmh"], cells=cfg["cells"],
-                wheel_rpm=cfg["wheel_rpm"], sensor=cfg["sensor"], sensor_names=names,
+                wheel_rpm=cfg["wheel_rpm"], release_rate=cfg["release_rate"],
+                sensor=cfg["sensor"], sensor_names=names,
                 sensor_lines=run.sensor_line if run.has_trajectory else None,
                 direction=cfg["direction"], standard=standard or cfg["standard"],
                 flow_window=cfg["flow_window"],

@@ -158,8 +158,9 @@ def _summary(run, stats) -> str:
     else:
         items.append(("trajectory", "missing"))
     rep = meta.get("report") or {}
-    for key, unit in (("forward_speed_kmh", " km/h"), ("cells", ""), ("wheel_rpm", " rpm")):
-        if key in rep:
+    for key, unit in (("forward_speed_kmh", " km/h"), ("cells", ""), ("wheel_rpm", " rpm"),
+                      ("release_rate", " seeds/s")):
+        if rep.get(key) is not None:
             items.append((key, esc(f"{rep[key]}{unit}")))
     if stats and stats.get("xr_m") is not None:
         items.append(("theoretical spacing Xr", fmt(stats["xr_m"] * 100, 2, " cm")))

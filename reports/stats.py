@@ -8,12 +8,14 @@ sensor's geometry: the side whose normal points down (−y) — +1 for a line dr
 −1 for one drawn left-to-right. For a (near-)vertical sensor, or without the sensor geometry,
 "down" falls back to the direction most crossings took (noted in `notes`). `direction` may also
 be +1 / −1 (that sign only), "majority", or 0 / "both". Seeds that bounce back up across a
-non-removing sensor are therefore counted once. Settings: forward speed v [km/h], cells per
-wheel revolution z, wheel speed n [rpm].
+non-removing sensor are therefore counted once. Settings: forward speed v [km/h], and the
+nominal release rate r [seeds/s] — a seed wheel's n/60 · z (speed n [rpm], z cells per
+revolution), or `[report] release_rate` given for any meter (a belt's speed over its hole pitch, a
+slide's stroke rate), which then takes precedence.
 
 Definitions (shared/research/seed-meter-domain.md §1):
     spacing        x_k = v (t_{k+1} − t_k) over the sorted times, v in m/s; N' = number of x_k
-    Xr             theoretical spacing v / (n/60 · z) [m]; the cell period is T = 1 / (n/60 · z)
+    Xr             theoretical spacing v / r [m], r = n/60 · z; the cell period is T = 1 / r
     classes        relative to Xr (never the mean): multiple x ≤ 0.5 Xr; single (qualified)
                    0.5 Xr < x ≤ 1.5 Xr; miss x > 1.5 Xr. Divisions I–V of ISO 7256-1 (0.5, 1.5,
                    2.5, 3.5 Xr). A ratio x/Xr within BOUNDARY_TOL of a boundary counts as on it
@@ -75,6 +77,12 @@ def _f(x) -> float | None:
         return None
     x = float(x)
     return x if math.isfinite(x) else None
+
+
+def _positive(x) -> bool:
+    """x is a finite number > 0 (not a bool)."""
+    return (isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, bool)
+            and math.isfinite(float(x)) and float(x) > 0.0)
 
 
 def _cv(values: np.ndarray, about: float | None = None) -> float | None:
@@ -285,8 +293,9 @@ def compute_stats(
     events,
     *,
     forward_speed_kmh: float,
-    cells: int,
-    wheel_rpm: float,
+    cells: int | None = None,
+    wheel_rpm: float | None = None,
+    release_rate: float | None = None,
     sensor: int | str | None = None,
     sensor_names=None,
     sensor_lines=None,
@@ -300,8 +309,10 @@ def compute_stats(
         events: structured array (fields time [s], sensor, direction, …; see
             `reports.run_io.EVENT_DTYPE`) or dict of (K,) arrays.
         forward_speed_kmh: forward (belt) speed v [km/h] > 0.
-        cells: cells per wheel revolution z ≥ 1.
-        wheel_rpm: wheel speed n [rev/min] > 0.
+        cells: cells per wheel revolution z ≥ 1 (needed without `release_rate`).
+        wheel_rpm: wheel speed n [rev/min] > 0 (needed without `release_rate`).
+        release_rate: nominal release rate r [seeds/s] > 0; default n/60 · z. Given, it sets the
+            cell period and Xr, and `cells` / `wheel_rpm` are only recorded.
         sensor: sensor index or name (names need `sensor_names`); default the first (0).
         sensor_names: names of the sensors by index.
         sensor_lines: (S, 4) float64 [m] sensor segments [x0, y0, x1, y1] (to resolve "down").
@@ -316,23 +327,25 @@ def compute_stats(
         precision_cv_mean (percent), divisions, gbt6973, cells, flow, thresholds, checks, notes.
 
     Raises:
-        ReportError: non-positive speed, cells or rpm; unknown sensor or standard.
+        ReportError: non-positive speed, cells, rpm or rate; unknown sensor or standard.
     """
-    for key, value in (
-        ("forward_speed_kmh", forward_speed_kmh),
-        ("cells", cells),
-        ("wheel_rpm", wheel_rpm),
-    ):
-        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+    checked = [("forward_speed_kmh", forward_speed_kmh)]
+    if release_rate is None:
+        checked += [("cells", cells), ("wheel_rpm", wheel_rpm)]
+    else:  # the wheel's figures, if any, are only recorded
+        checked += [("release_rate", release_rate)]
+        cells = cells if _positive(cells) and float(cells) == int(cells) else None
+        wheel_rpm = wheel_rpm if _positive(wheel_rpm) else None
+    for key, value in checked:
+        if not _positive(value):
             raise ReportError(f"report.{key}: expected a positive number, got {value!r}")
-        if not (math.isfinite(float(value)) and float(value) > 0.0):
-            raise ReportError(f"report.{key}: expected a positive number, got {value!r}")
-    if float(cells) != int(cells):
-        raise ReportError(f"report.cells: expected a whole number of cells, got {cells!r}")
+    if cells is not None:
+        if float(cells) != int(cells):
+            raise ReportError(f"report.cells: expected a whole number of cells, got {cells!r}")
+        cells = int(cells)
     v = float(forward_speed_kmh) / 3.6  # [m/s]
-    rev_s = float(wheel_rpm) / 60.0
-    cells = int(cells)
-    period = 1.0 / (rev_s * cells)  # cell period T [s]
+    rate = float(release_rate) if release_rate is not None else float(wheel_rpm) / 60.0 * cells
+    period = 1.0 / rate  # cell period T [s]
     xr = v * period  # theoretical spacing [m]
 
     times, sensor_info, n_other, n_total = _select(events, sensor, sensor_names, direction,
@@ -348,7 +361,10 @@ def compute_stats(
             "forward_speed_kmh": float(forward_speed_kmh),
             "forward_speed_m_s": v,
             "cells": cells,
-            "wheel_rpm": float(wheel_rpm),
+            "wheel_rpm": None if wheel_rpm is None else float(wheel_rpm),
+            "release_rate_per_s": rate,
+            "release_rate_rule": ("report.release_rate" if release_rate is not None
+                                  else "wheel: rpm/60 × cells"),
             "direction": sensor_info["direction"],
             "direction_rule": sensor_info["direction_rule"],
             "standard": standard,
@@ -453,8 +469,9 @@ def report_settings(run) -> dict:
     """The `[report]` settings of a run (run.json's `report` block), validated.
 
     Returns:
-        dict forward_speed_kmh, cells, wheel_rpm, sensor (or None), standard, direction,
-        flow_window (or None).
+        dict forward_speed_kmh, cells, wheel_rpm, release_rate (None: the wheel's), sensor (or
+        None), standard, direction, flow_window (or None). With a release rate, cells and
+        wheel_rpm may be None.
     Raises:
         ReportError naming run.json and the key.
     """
@@ -463,11 +480,20 @@ def report_settings(run) -> dict:
     rep = run.report
     where = run.path / RUN_JSON
     out = {}
-    if "wheel_rpm" in rep and rep["wheel_rpm"] is None:  # compiled from a scene with no seed wheel
+    rate = rep.get("release_rate")
+    if rate is None and "wheel_rpm" in rep and rep["wheel_rpm"] is None:  # no seed wheel
         raise ReportError(f"{where}: the scene has no seed wheel (no rotating part, report.wheel): "
-                          f"the spacing statistics are judged by its speed and cells per revolution")
-    for key, unit in (("forward_speed_kmh", "km/h"), ("cells", "cells per revolution"),
-                      ("wheel_rpm", "rev/min")):
+                          f"the spacing statistics are judged by its speed and cells per revolution, "
+                          f"or by report.release_rate [seeds/s] given in the scene")
+    keys = [("forward_speed_kmh", "km/h")]
+    if rate is None:
+        keys += [("cells", "cells per revolution"), ("wheel_rpm", "rev/min")]
+    else:
+        keys += [("release_rate", "seeds/s")]
+        out["cells"] = rep.get("cells")
+        out["wheel_rpm"] = rep.get("wheel_rpm")
+    out["release_rate"] = None
+    for key, unit in keys:
         value = rep.get(key)
         if value is None:
             raise ReportError(f"{where}: report.{key} missing (expected a number [{unit}])")
@@ -503,6 +529,7 @@ def write_stats(run_dir, *, standard: str | None = None, sensor=None) -> dict:
         forward_speed_kmh=cfg["forward_speed_kmh"],
         cells=cfg["cells"],
         wheel_rpm=cfg["wheel_rpm"],
+        release_rate=cfg["release_rate"],
         sensor=sensor if sensor is not None else cfg["sensor"],
         sensor_names=names,
         sensor_lines=run.sensor_line if run.has_trajectory else None,

@@ -191,13 +191,13 @@ class _Progress:
 
 def report_settings(info) -> dict:
     """run.json's "report" block from a compiled scene's info: how the run is reported (forward
-    speed [km/h], cells per turn, wheel rpm, animation formats, sensor, standard, direction, flow
-    window [s]). None of it is in the model, so a finished run can be reported again under new
+    speed [km/h], cells per turn, wheel rpm, release rate [seeds/s] if given, animation formats,
+    sensor, standard, direction, flow window [s]). None of it is in the model, so a finished run can be reported again under new
     settings without running it again; `report` and `compare` read them from run.json. The values
     are as run.json holds them (``reports.run_io.to_jsonable``), so that they compare equal."""
     from reports.run_io import to_jsonable
 
-    return to_jsonable({
+    settings = {
         "forward_speed_kmh": info.get("forward_speed_kmh"),
         "cells": info.get("cells"),
         "wheel_rpm": info.get("wheel_rpm"),
@@ -206,7 +206,10 @@ def report_settings(info) -> dict:
         "standard": info.get("standard"),
         "direction": info.get("direction", "down"),
         "flow_window": info.get("flow_window"),
-    })
+    }
+    if info.get("release_rate") is not None:  # absent otherwise, as in runs made before it was
+        settings["release_rate"] = info["release_rate"]
+    return to_jsonable(settings)
 
 
 def _writer_meta(scene, info, model, scene_path: Path | None, overrides: dict) -> dict:

@@ -682,7 +682,8 @@ def test_a_scene_without_a_seed_wheel_is_told_its_report_has_no_spacing(tmp_path
     _, info = compile_scene(scene)
     assert [w for w in info.warnings if "no rotating part" in w] == [
         f"{scene.label}: no rotating part: the report's spacing statistics are judged by a seed "
-        f"wheel's speed and cells (Xr = v / (rpm/60 cells)), so this run's report will have none"]
+        f"wheel's speed and cells (Xr = v / (rpm/60 cells)), so this run's report will have none; "
+        f"give report.release_rate [seeds/s] for a meter without a seed wheel"]
     (tmp_path / "wheel").mkdir()
     _, ok = compiled(tmp_path / "wheel")  # the test meter with its wheel: no such warning
     assert not [w for w in ok.warnings if "no rotating part" in w]
