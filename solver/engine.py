@@ -235,22 +235,26 @@ def _pairs_par(n, nblk, PT, NL, TB, fpar, ipar, hist_dt, bout):
 
 
 @njit(cache=EXT_CACHE, fastmath=FASTMATH)
-def _forces_step(n, commit, PT, NL, WL, WG, PR, TB, fpar, ipar, hist_dt, bout, counters, fstate):
+def _forces_step(n, commit, PT, NL, WL, WG, PR, TB, fpar, ipar, hist_dt, bout, counters, fstate,
+                 pblk):
     """Passes 1 and 2 of a step (serial or parallel), reductions, counters and the overlap /
-    tunnelling watchdogs. Returns False on a failure (counters[10..12], fstate[1] set)."""
+    tunnelling watchdogs. Returns False on a failure (counters[10..12], fstate[1] set).
+
+    pblk: None (one thread; the parallel kernels are then pruned at compile time, see
+    `_run_chunk`) or the number of prange blocks."""
     (pos, th, vel, om, frc, trq, shape, rb, isdisc, mass, inertia, inv_m, inv_i, mat, alive,
      minsemi, ids, aabb, pos_prev, xnew, pos_ref, fw, wpow, rm_reason) = PT
     nb_start, nb_j, nb_hist, nb_warm, nb_start2, nb_j2, nb_hist2, nb_warm2, ef, ecode = NL
     gravity_x = fpar[4]
     gravity_y = fpar[5]
-    par = ipar[8] != 0
-    nblk = ipar[9] if par else 1
-    if par:
-        _advance_par(n, nblk, commit, PT, WL, WG, PR, TB, fpar, ipar, hist_dt, gravity_x,
-                     gravity_y, bout)
-    else:
+    if pblk is None:
+        nblk = 1
         _advance_range(0, n, commit, PT, WL, WG, PR, TB, fpar, ipar, hist_dt, gravity_x,
                        gravity_y, bout[0])
+    else:
+        nblk = pblk
+        _advance_par(n, nblk, commit, PT, WL, WG, PR, TB, fpar, ipar, hist_dt, gravity_x,
+                     gravity_y, bout)
     ok = True
     nw = 0
     power = 0.0
@@ -268,11 +272,11 @@ def _forces_step(n, commit, PT, NL, WL, WG, PR, TB, fpar, ipar, hist_dt, bout, c
         counters[15] = nw
     if ipar[5] != 0:
         fstate[0] += power * fpar[0]
-    if par:
+    if pblk is None:
+        _pairs_range(0, n, True, PT, NL, TB, fpar, ipar, hist_dt, bout[0])
+    else:
         _pairs_par(n, nblk, PT, NL, TB, fpar, ipar, hist_dt, bout)
         _gather_pairs(n, nb_start, nb_j, ef, ecode, frc, trq)
-    else:
-        _pairs_range(0, n, True, PT, NL, TB, fpar, ipar, hist_dt, bout[0])
     nc = 0
     for b in range(nblk):
         nc += int(bout[b, 0])
@@ -347,7 +351,7 @@ def _rebuild(n, PT, NL, WL, WG, PR, skin, has_walls, counters):
 
 @njit(cache=EXT_CACHE, fastmath=FASTMATH)
 def _run_chunk(nsteps, step0, init, PT, NL, WL, WG, PR, TB, SN, fpar, ipar, counters, fstate,
-               blk, bout):
+               blk, bout, pblk):
     """Advance up to nsteps steps from step index step0 (t = step0 dt); no Python per step.
 
     init = 1: no step; build the lists and compute the forces at the current state (t = 0).
@@ -359,6 +363,14 @@ def _run_chunk(nsteps, step0, init, PT, NL, WL, WG, PR, TB, SN, fpar, ipar, coun
     A step: [rebuild if a predicted centre moved > skin / 2] -> pass 1 (kick, drift, boxes,
     gravity + walls) -> pass 2 (pairs) -> part poses for the next step -> pass 3 (second kick
     fused with the next prediction) -> sensors / domain / NaN.
+
+    pblk: None for one thread, else the number of prange blocks (threads > 1). Given None, the
+    ``pblk is None`` branches are pruned before typing, so a one-thread run never compiles the
+    parallel kernels (about half of the engine's compile time). A constant argument makes Numba
+    compile the callee for that value (``Literal`` types): the serial path keeps its constants
+    (lo = 0, direct = True: one version in a one-thread run), but `_forces_step`'s ``commit``,
+    False at the initial force pass and True in the loop, is a runtime value (``init == 0``), or
+    every kernel under it would be compiled twice.
     """
     (pos, th, vel, om, frc, trq, shape, rb, isdisc, mass, inertia, inv_m, inv_i, mat, alive,
      minsemi, ids, aabb, pos_prev, xnew, pos_ref, fw, wpow, rm_reason) = PT
@@ -372,8 +384,6 @@ def _run_chunk(nsteps, step0, init, PT, NL, WL, WG, PR, TB, SN, fpar, ipar, coun
     has_moving = ipar[5] != 0
     has_sensors = ipar[6] != 0
     has_walls = ipar[7] != 0
-    par = ipar[8] != 0
-    nblk = ipar[9]
     S = sensor_line.shape[0]
     ecap = events.shape[0]
     if init != 0:
@@ -383,36 +393,37 @@ def _run_chunk(nsteps, step0, init, PT, NL, WL, WG, PR, TB, SN, fpar, ipar, coun
             xnew[i, 1] = pos[i, 1]
         if not _rebuild(n, PT, NL, WL, WG, PR, skin, has_walls, counters):
             return 0
-        _forces_step(n, False, PT, NL, WL, WG, PR, TB, fpar, ipar, 0.0, bout, counters, fstate)
+        _forces_step(n, init == 0, PT, NL, WL, WG, PR, TB, fpar, ipar, 0.0, bout, counters, fstate,
+                     pblk)  # commit = False
         return 0
     if nsteps <= 0:
         return 0
     _parts_at((step0 + 1) * dt, part_motion, part_t, part_omega, part_vel, kphi, koff, ppose, pcs)
-    if par:
-        dmax = _predict_par(n, nblk, blk, dt, pos, vel, frc, inv_m, alive, xnew, pos_ref,
-                            part_center, ppose, pcs, pose_ref, pmoving)
-    else:
+    if pblk is None:
         dmax = _predict_range(0, n, dt, pos, vel, frc, inv_m, alive, xnew, pos_ref,
                               part_center, ppose, pcs, pose_ref, pmoving)
+    else:
+        dmax = _predict_par(n, pblk, blk, dt, pos, vel, frc, inv_m, alive, xnew, pos_ref,
+                            part_center, ppose, pcs, pose_ref, pmoving)
     for k in range(nsteps):
         step = step0 + k
         t0 = step * dt
         if counters[16] != 0 or dmax > half2:
             if not _rebuild(n, PT, NL, WL, WG, PR, skin, has_walls, counters):
                 return k
-        ok = _forces_step(n, True, PT, NL, WL, WG, PR, TB, fpar, ipar, dt, bout, counters,
-                          fstate)
+        ok = _forces_step(n, init == 0, PT, NL, WL, WG, PR, TB, fpar, ipar, dt, bout, counters,
+                          fstate, pblk)  # commit = True
         if has_moving:
             _parts_at((step + 2) * dt, part_motion, part_t, part_omega, part_vel, kphi, koff,
                       ppose, pcs)
-        if par:
-            dmax, clean = _kick_predict_par(n, nblk, blk, dt, pos, vel, om, frc, trq, inv_m,
+        if pblk is None:
+            dmax, clean = _kick_predict_range(0, n, dt, pos, vel, om, frc, trq, inv_m,
+                                              inv_i, alive, xnew, pos_ref, part_center, ppose,
+                                              pcs, pose_ref, pmoving, th, domain)
+        else:
+            dmax, clean = _kick_predict_par(n, pblk, blk, dt, pos, vel, om, frc, trq, inv_m,
                                             inv_i, alive, xnew, pos_ref, part_center, ppose, pcs,
                                             pose_ref, pmoving, th, domain)
-        else:
-            dmax, clean = _kick_predict_range(0, n, dt, pos, vel, om, frc, trq, inv_m, inv_i,
-                                              alive, xnew, pos_ref, part_center, ppose, pcs,
-                                              pose_ref, pmoving, th, domain)
         counters[0] += 1
         if not ok and (ipar[11] == 0 or counters[10] == FAIL_NAN):
             return k + 1
@@ -763,7 +774,8 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
         counters[9] = 0
         PT, NL, WL, PR, SN = tuples(live, lists, events)
         done = _run_chunk(nsteps, step, int(init_flag), PT, NL, WL, setup.WG, PR, setup.TB, SN,
-                          setup.fpar, setup.ipar(has_shapes, par, nblk), counters, fstate, blk, bout)
+                          setup.fpar, setup.ipar(has_shapes, par, nblk), counters, fstate, blk, bout,
+                          nblk if par else None)
         return int(done), events[: counters[9]].copy()
 
     # compile (a zero-step call), timed apart from the loop
