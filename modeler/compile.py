@@ -228,8 +228,8 @@ FORWARD_SPEED_MAX = 40.0
 
 def _plausibility_warnings(scene: Scene, label: str, mat_names, domain, prims) -> list:
     """Values that run but are most likely a slip: a density in g/cm³, gravity pointing up, a
-    forward speed no planter drives, a domain box in millimetres typed as metres, and no sensor
-    at all (nothing is counted)."""
+    forward speed no planter drives, a domain box in millimetres typed as metres, no sensor at all
+    (nothing is counted) and an output interval longer than the run."""
     spec = scene.spec
     out = []
     for m in mat_names:
@@ -255,6 +255,10 @@ def _plausibility_warnings(scene: Scene, label: str, mat_names, domain, prims) -
                        f"until they leave it")
     if not spec.sensors:
         out.append(f"{label}: no [[sensors]]: no seed is counted, so the report has no statistics")
+    if spec.run.output_interval > spec.run.duration > 0.0:
+        out.append(f"{label}: run.output_interval: {spec.run.output_interval:g} s is longer than "
+                   f"run.duration ({spec.run.duration:g} s): the trajectory and the animation get "
+                   f"only the first and last frames")
     return out
 
 
@@ -300,7 +304,7 @@ def _feed_across_loop_warnings(scene: Scene, label: str, pos, feed_of=None) -> l
 def _walls(scene: Scene, mat_index: dict):
     from solver.model import WALL_ARC, WALL_ELLIPSE_ARC, WALL_SEGMENT
 
-    kinds, params, part, mat, layer = [], [], [], [], []
+    kinds, params, part, mat, layer, names = [], [], [], [], [], []
     prims_by_part = {}
     duplicates = {}  # (part, layer, handle, entity, first handle, first layer) -> pieces
     overlapping = []  # (part, layer, handle, entity, first handle, first layer, metres cut)
@@ -324,7 +328,8 @@ def _walls(scene: Scene, mat_index: dict):
             overlapping.append((pname, lname, handle, entity, first, first_layer, metres))
         layer.extend(part_layers)
         prims_by_part[pname] = prims
-        for prim in prims:
+        for prim, lname in zip(prims, part_layers):
+            names.append(f"{prim.source.entity} {prim.source.handle} on layer {lname}")
             row = np.zeros(8)
             name = type(prim).__name__
             if name == "Segment":
@@ -359,7 +364,8 @@ def _walls(scene: Scene, mat_index: dict):
                     f"{whom} along {metres * 1e3:.4g} mm; that stretch is left out of it (two walls in "
                     f"one place would push seeds with twice the stiffness)")
     out = (np.asarray(kinds, dtype=np.int64), np.asarray(params, dtype=np.float64).reshape(-1, 8),
-           np.asarray(part, dtype=np.int64), np.asarray(mat, dtype=np.int64), prims_by_part, told)
+           np.asarray(part, dtype=np.int64), np.asarray(mat, dtype=np.int64), prims_by_part, told,
+           tuple(names))
     _check_joints(scene, out[0], out[1], out[2], layer)
     return out
 
@@ -577,7 +583,8 @@ def compile_scene(scene: Scene):
     mat_names = tuple(mat_names)
     mat_index = {n: i for i, n in enumerate(mat_names)}
 
-    wall_kind, wall_params, wall_part, wall_material, prims_by_part, duplicates = _walls(scene, mat_index)
+    (wall_kind, wall_params, wall_part, wall_material, prims_by_part, duplicates,
+     wall_names) = _walls(scene, mat_index)
     part_motion, part_center, part_t, part_omega, part_vel = _parts(scene, prims_by_part)
 
     all_prims = [p for prims in prims_by_part.values() for p in prims]
@@ -691,7 +698,7 @@ def compile_scene(scene: Scene):
         method=run.method, tol=float(run.tol), max_iter=int(run.max_iter), normal_law=normal_law,
         threads=int(run.threads), seed=int(run.seed), on_jam=str(run.on_jam),
         kind_names=kind_names, material_names=mat_names, part_names=tuple(spec.parts),
-        sensor_names=sensor_names,
+        sensor_names=sensor_names, wall_names=wall_names,
         wall_compliant=np.ascontiguousarray(np.array(
             [1 if p.compliant else 0 for p in spec.parts.values()], dtype=np.uint8)[wall_part]),
     )

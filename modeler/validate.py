@@ -76,13 +76,17 @@ def format_path(loc: Iterable) -> str:
 
 
 def suggest(word: str, choices: Iterable[str]) -> str:
-    """'; did you mean "x"?' for the closest choice, or an empty string. A choice with the same
-    letters (two swapped, or another case: "rmp" for "rpm") comes first; difflib's ratio alone
-    would prefer "ramp"."""
+    """'; did you mean "x"?' for the closest choice, or an empty string. Case and spaces around
+    the word are ignored ("m-rotor " for "M-ROTOR"); a choice with the same letters (two swapped:
+    "rmp" for "rpm") comes first, since difflib's ratio alone would prefer "ramp"."""
     choices = sorted(choices)
-    letters = sorted(word.lower())
-    close = [c for c in choices if sorted(c.lower()) == letters]
-    close = close or difflib.get_close_matches(word, choices, n=1)
+    key = word.lower().strip()
+    letters = sorted(key)
+    close = [c for c in choices if c.lower().strip() == key]
+    close = close or [c for c in choices if sorted(c.lower().strip()) == letters]
+    if not close:
+        lower = {c.lower(): c for c in choices}
+        close = [lower[c] for c in difflib.get_close_matches(key, list(lower), n=1)]
     return f'; did you mean "{close[0]}"?' if close else ""
 
 

@@ -1,7 +1,8 @@
 """Comparison of several runs (design variants): one table, overlaid histograms, index bars.
 
 `write_comparison(run_dirs, out_dir)` writes into `out_dir`:
-    comparison.json   per run: label, path, status, error (if unusable), the indices
+    comparison.json   per run: label, path, status, error (if unusable), stopped_at_s and
+                      duration_s (a run stopped by --max-steps, which says "finished"), the indices
                       (quality_of_feed_index, multiples_index, miss_index, precision,
                       precision_cv_mean, gbt6973 cv_qualified, flow cv, seeds-per-cell shares),
                       xr_m, n_events, checks (pass/fail against the standard), jammed (seeds
@@ -27,7 +28,7 @@ import numpy as np
 from reports import ReportError
 from reports.html import data_uri, esc, fmt, page
 from reports.plots import new_figure, save_figure
-from reports.run_io import open_run, write_json_atomic
+from reports.run_io import open_run, stopped_early, write_json_atomic
 from reports.stats import compute_stats, report_settings
 
 __all__ = ["write_comparison", "collect", "aggregate", "INDEX_KEYS", "GROUP_KEYS"]
@@ -79,6 +80,9 @@ def collect(run_dirs, labels=None, standard: str | None = None) -> list[dict]:
             run = open_run(path)
             row["label"] = _label(run, label)
             row["status"] = run.status
+            if run.status == "finished" and stopped_early(run.meta):  # at --max-steps
+                row["stopped_at_s"] = float(run.meta.get("t_end") or 0.0)
+                row["duration_s"] = float(run.meta.get("duration") or 0.0)
             cfg = report_settings(run)
             names = run.sensor_names if run.has_trajectory else []
             st = compute_stats(
@@ -129,6 +133,9 @@ def _distinct_labels(rows) -> None:
 def _summary_row(row: dict) -> dict:
     st = row["stats"]
     out = {k: row[k] for k in ("label", "path", "status", "error", "jammed")}
+    if "stopped_at_s" in row:
+        out["stopped_at_s"] = row["stopped_at_s"]
+        out["duration_s"] = row["duration_s"]
     if st is None:
         return out
     out.update(
@@ -306,8 +313,12 @@ def write_comparison(run_dirs, out_dir, *, labels=None, standard: str | None = N
             "<th>CV qualified [%]</th><th>cells 0/1/2/≥3 [%]</th><th>jammed</th><th>standard</th></tr>")
     body = []
     for s in summary:
+        status = s["status"]
+        if "stopped_at_s" in s:
+            status = (f"stopped at {s['stopped_at_s']:.4g} s of {s['duration_s']:g} s "
+                      f"(--max-steps)")
         if s.get("error") or "quality_of_feed_index" not in s:
-            body.append(f"<tr><td>{esc(s['label'])}</td><td>{esc(s['status'])}</td>"
+            body.append(f"<tr><td>{esc(s['label'])}</td><td>{esc(status)}</td>"
                         f'<td colspan="10" class="fail">{esc(s.get("error"))}</td></tr>')
             continue
         checks = {c["index"]: c["pass"] for c in s["checks"]}
@@ -320,7 +331,7 @@ def write_comparison(run_dirs, out_dir, *, labels=None, standard: str | None = N
         cp = s["cells_percent"]
         cells = "/".join("—" if cp[k] is None else f"{cp[k]:.0f}" for k in ("0", "1", "2", "3+"))
         body.append(
-            f"<tr><td>{esc(s['label'])}</td><td>{esc(s['status'])}</td>"
+            f"<tr><td>{esc(s['label'])}</td><td>{esc(status)}</td>"
             f'<td class="num">{s["n_events"]}</td><td class="num">{fmt(s["xr_m"] * 100)}</td>'
             + cell("quality_of_feed_index", s["quality_of_feed_index"])
             + cell("multiples_index", s["multiples_index"])

@@ -58,6 +58,7 @@ __all__ = [
     "write_json_atomic",
     "atomic_text",
     "to_jsonable",
+    "stopped_early",
 ]
 
 RUN_JSON = "run.json"
@@ -162,6 +163,16 @@ def atomic_text(path: Path | str, *, encoding: str = "utf-8", fsync: bool = Fals
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+
+
+def stopped_early(meta: dict) -> bool:
+    """Whether a run that says ``finished`` stopped before its duration (at --max-steps): its
+    checkpoint is at the stop, so --resume continues it to the end. meta: run.json."""
+    try:
+        return float(meta.get("t_end") or 0.0) < (float(meta.get("duration") or 0.0)
+                                                  - 0.5 * float(meta.get("dt") or 0.0))
+    except (TypeError, ValueError):
+        return False
 
 
 def write_json_atomic(path: Path | str, data: dict) -> None:

@@ -62,12 +62,14 @@ __all__ = [
     "BOUNDARY_TOL",
     "EDGE_FRACTION",
     "PHASE_CANDIDATES",
+    "FEW_SPACINGS",
 ]
 
 BOUNDARY_TOL = 1e-9  # relative tolerance on x / Xr at the 0.5 and 1.5 boundaries
 EDGE_FRACTION = 0.1  # an arrival within this fraction of T of a window edge is "near" it
 PHASE_CANDIDATES = 200
 FLOW_WINDOW_CELLS = 10  # default flow window [cell periods]
+FEW_SPACINGS = 20  # below this many spacings the notes say how much one seed moves an index
 STATS_JSON = "stats.json"
 
 
@@ -445,6 +447,10 @@ def compute_stats(
             n_multiple=n_mult,
             n_miss=n_miss,
         )
+        if k < FEW_SPACINGS:
+            notes.append(f"only {k} spacing{'' if k == 1 else 's'}: one seed more or less moves "
+                         f"each index by about {100.0 / k:.0f} points; run longer (or replicates) "
+                         f"before judging a design")
         if singles.size < 2:
             notes.append(
                 f"precision needs at least 2 single spacings ({singles.size} found): not computed"

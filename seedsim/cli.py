@@ -190,7 +190,8 @@ def run(
                                           help="Continue an interrupted run directory."),
     overwrite: bool = typer.Option(False, "--overwrite",
                                    help="Replace an existing run directory (only a run directory: it holds run.json)."),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
+    quiet: bool = typer.Option(False, "--quiet", "-q",
+                               help="No progress bar and no summary: only the run directory."),
 ) -> None:
     """Run a scene: compile it, simulate, write the run directory and its report."""
     from seedsim import pipeline
@@ -228,6 +229,8 @@ def run(
         else:
             typer.echo(f"interrupted; resume with: seedsim run --resume {result.run_dir}", err=True)
         raise typer.Exit(EXIT_INTERRUPTED)
+    if quiet and result.run_dir is not None:  # a script still needs to know where it went
+        typer.echo(f"run directory: {result.run_dir}")
     if result.report_interrupted:
         if result.run_dir is not None:
             typer.echo(f"report interrupted; rebuild it with: seedsim report {result.run_dir}",
@@ -246,6 +249,18 @@ def _parse_size(size: Optional[str]):
         raise _fail(f"--size {size!r}: expected WIDTHxHEIGHT in pixels, e.g. 960x720") from None
 
 
+def _standard_option(name: str) -> str:
+    """--standard NAME checked, its mistake named as the option (not the scene's key); the
+    standard's full name."""
+    from reports import ReportError
+    from reports.standards import get_standard
+
+    try:
+        return get_standard(name).name
+    except ReportError as exc:
+        raise _fail(f"--standard: {str(exc).removeprefix('report.standard: ')}") from None
+
+
 @app.command()
 def report(
     run_dir: Path = typer.Argument(..., help="A run directory."),
@@ -262,14 +277,8 @@ def report(
     from seedsim import pipeline
 
     fmts = None if formats is None else tuple(f.strip() for f in formats.split(",") if f.strip())
-    if standard is not None:  # the option's mistake, named as the option (not the scene's key)
-        from reports import ReportError
-        from reports.standards import get_standard
-
-        try:
-            get_standard(standard)
-        except ReportError as exc:
-            raise _fail(f"--standard: {str(exc).removeprefix('report.standard: ')}") from None
+    if standard is not None:
+        _standard_option(standard)
     problems: list = []
     path = _run_guarded(pipeline.build_report, run_dir, formats=fmts, fps=fps,
                         size=_parse_size(size), standard=standard, problems=problems,
@@ -291,8 +300,14 @@ def compare(
         False, "--replicates",
         help="Group runs named <variant>.seed<k> (a sweep's replicates) by variant: each "
              "variant's mean and spread over its runs."),
+    standard: Optional[str] = typer.Option(
+        None, "--standard",
+        help="Judge every run by this standard's limits (default each run's report.standard, "
+             "else JB/T 10293)."),
 ) -> None:
     """Compare runs side by side: one table, overlaid histograms, bar charts of each index."""
+    if standard is not None:
+        standard = _standard_option(standard)
 
     def body():
         from reports.compare import write_comparison
@@ -305,7 +320,7 @@ def compare(
         if len(paths) < 2:
             raise _fail(f"compare: expected two or more run directories, got {len(paths)}")
         groups = [replicate_group(p.resolve().name) for p in paths] if replicates else None
-        return write_comparison(paths, out, groups=groups)
+        return write_comparison(paths, out, groups=groups, standard=standard)
 
     path = _run_guarded(body)
     typer.echo(f"comparison: {path}")

@@ -60,16 +60,20 @@ def _versions() -> dict:
 _ADDED_FIELDS = (("wall_compliant", lambda v: not v.any()), ("on_jam", lambda v: v == "stop"))
 
 
+#: Model fields that only label things for messages (where a wall was drawn): not the model
+_LABEL_FIELDS = ("wall_names",)
+
+
 def model_fingerprint(model, omit=()) -> str:
     """SHA-256 over the Model's arrays and scalars: a resumed run must use the very same model.
-    `omit`: field names left out (see `model_fingerprints`)."""
+    `omit`: field names left out (see `model_fingerprints`); `_LABEL_FIELDS` always are."""
     import dataclasses
 
     import numpy as np
 
     h = hashlib.sha256()
     for f in dataclasses.fields(model):
-        if f.name in omit:
+        if f.name in omit or f.name in _LABEL_FIELDS:
             continue
         v = getattr(model, f.name)
         h.update(f.name.encode())
@@ -311,7 +315,7 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
         stop: a callable polled with the run's own Ctrl-C flag; True stops the run as
             "interrupted" (a sweep worker's Ctrl-C that came before the simulation started).
     """
-    from reports.run_io import RunWriter, open_run
+    from reports.run_io import RunWriter, open_run, stopped_early
     from solver.engine import simulate
 
     overrides = dict(overrides or {})
@@ -508,16 +512,6 @@ def _unborn_warning(label: str, model, info, result) -> str | None:
             f"{caps}); lower the rate, enlarge the region or start later")
 
 
-def stopped_early(meta: dict) -> bool:
-    """Whether a run that says ``finished`` stopped before its duration (at --max-steps): its
-    checkpoint is at the stop, so --resume continues it to the end."""
-    try:
-        return float(meta.get("t_end") or 0.0) < (float(meta.get("duration") or 0.0)
-                                                  - 0.5 * float(meta.get("dt") or 0.0))
-    except (TypeError, ValueError):
-        return False
-
-
 def require_run_dir(path) -> Path:
     """`path` as a Path if it is a run directory (it holds run.json), else PipelineError: the
     one check every command that reads a run makes before it writes anything."""
@@ -552,19 +546,40 @@ def _drop_report_files(run_dir: Path) -> None:
 
 def seeding_summary(run_dir) -> str | None:
     """One line of the report's figures for the terminal, from stats.json (None without one):
-    seeds counted, the three indices, the spacing CV and the standard's verdict."""
+    seeds counted, the three indices, the CV of the qualified spacings (as the page gives it) and
+    the standard's verdict; a check that could not be made ("n/a" on the page) is not a failure.
+    Too few seeds for statistics: the count and stats.json's status."""
+    from reports.stats import FEW_SPACINGS
+
     p = Path(run_dir) / "stats.json"
     try:
         st = json.loads(p.read_text())
-        failed = [c["index"].split(".")[-1].replace("_index", "").replace("_", " ")
-                  for c in st.get("checks") or () if not c.get("pass", True)]
+        n = int(st["n_events"])
+        if st.get("status", "ok") != "ok" or st.get("quality_of_feed_index") is None:
+            return (f"seeding: {n} seed{'' if n == 1 else 's'} counted: "
+                    f"{st.get('status', 'no statistics')}")
+        checks = st.get("checks") or ()
+        failed = [_check_name(c) for c in checks if c.get("pass") is False]
+        unknown = [_check_name(c) for c in checks if c.get("pass") is None]
         standard = (st.get("thresholds") or {}).get("standard", "")
         verdict = f"{standard}: " + (f"fails on {', '.join(failed)}" if failed else "passes")
-        return (f"seeding: {st['n_events']} seeds counted, QFI {st['quality_of_feed_index']:.1f} %, "
-                f"miss {st['miss_index']:.1f} %, multiples {st['multiples_index']:.1f} %, spacing CV "
-                f"{st['cv_spacing']:.1f} % ({verdict})")
+        if unknown:
+            verdict += f"; {', '.join(unknown)} n/a"
+        k = int(st.get("n_spacings") or 0)
+        if 0 < k < FEW_SPACINGS:
+            verdict += f"; only {k} spacings, one seed moves an index ~{100.0 / k:.0f} points"
+        cv = (st.get("gbt6973") or {}).get("cv_qualified")
+        cv_text = "n/a" if cv is None else f"{cv:.1f} %"
+        return (f"seeding: {n} seeds counted, QFI {st['quality_of_feed_index']:.1f} %, "
+                f"miss {st['miss_index']:.1f} %, multiples {st['multiples_index']:.1f} %, CV of "
+                f"qualified spacings {cv_text} ({verdict})")
     except (OSError, ValueError, KeyError, TypeError, AttributeError):
         return None
+
+
+def _check_name(check: dict) -> str:
+    """A stats.json check's index as a short name: "miss_index" -> "miss"."""
+    return str(check["index"]).split(".")[-1].replace("_index", "").replace("_", " ")
 
 
 def build_report(run_dir, *, formats=None, fps=None, size=None, quiet=True, standard=None,

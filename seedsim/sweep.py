@@ -98,7 +98,9 @@ class SweepSummary:
 
 
 def _slug(text: str) -> str:
-    return re.sub(r"[^A-Za-z0-9_.=-]+", "_", text).strip("_") or "variant"
+    """A variant's name as a directory name: other characters become "_", and no leading "." (a
+    hidden folder, or "..")."""
+    return re.sub(r"[^A-Za-z0-9_.=-]+", "_", text).strip("_").lstrip(".").strip("_") or "variant"
 
 
 def load_sweep(path) -> tuple[Path, str, list[Variant], int | None]:
@@ -413,6 +415,7 @@ def _run_variant(base: str, variant: Variant, run_dir: str, max_steps=None, repo
     t0 = time.perf_counter()
     run_path = Path(run_dir)
     try:
+        from reports.run_io import stopped_early
         from seedsim import pipeline
 
         overrides = dict(variant.overrides)
@@ -427,7 +430,7 @@ def _run_variant(base: str, variant: Variant, run_dir: str, max_steps=None, repo
             meta = json.loads(status_file.read_text())
             status = meta.get("status")
             # a run cut short by an earlier --max-steps is not the result this call asks for
-            early = pipeline.stopped_early(meta)
+            early = stopped_early(meta)
             if status == "finished" and early and (max_steps is None
                                                    or int(meta.get("steps") or 0) < max_steps):
                 why = (f"it stopped at t = {float(meta.get('t_end') or 0.0):.6g} s (an earlier "

@@ -932,12 +932,14 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
                     f"t = {t:.6g} s" + (why or (" (dt too large or stiffness too low for these speeds)"
                                               if hint else "")))
         if code == FAIL_DEEP_WALL:
-            return (f"seed {oid}: overlap with wall {int(counters[12])} deeper than "
-                    f"{DEEP_OVERLAP_FRACTION:.0%} of its smaller semi-axis at t = {t:.6g} s"
+            return (f"seed {oid}: overlap with {_wall_label(setup.model, int(counters[12]))} "
+                    f"deeper than {DEEP_OVERLAP_FRACTION:.0%} of its smaller semi-axis at "
+                    f"t = {t:.6g} s"
                     + (why or (" (dt too large or wall stiffness too low for these speeds)"
                                if hint else "")))
         if code == FAIL_TUNNEL:
-            return (f"seed {oid}: its centre tunnelled through wall {int(counters[12])} at "
+            return (f"seed {oid}: its centre tunnelled through "
+                    f"{_wall_label(setup.model, int(counters[12]))} at "
                     f"t = {t:.6g} s" + (why or (" (dt too large or stiffness too low for these speeds)"
                                               if hint else "")))
         return f"unknown failure code {code} at t = {t:.6g} s"
@@ -1070,6 +1072,18 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
                   tuple(_jam_dict(r, model) for r in jam_log))
 
 
+def _wall_drawn(model, w: int) -> str:
+    """Where wall w was drawn ("LINE 2F on layer GUARD", ``Model.wall_names``), or ""."""
+    names = tuple(model.wall_names)
+    return str(names[w]) if 0 <= w < len(names) else ""
+
+
+def _wall_label(model, w: int) -> str:
+    """"wall 73", or "wall 73 (LINE 2F on layer GUARD)" when the model knows where it was drawn."""
+    drawn = _wall_drawn(model, w)
+    return f"wall {w} ({drawn})" if drawn else f"wall {w}"
+
+
 def _jam_dict(row, model) -> dict:
     """One `Result.jams` entry from a jam-log row [seed, t, x, y, cause, wall, other seed, part,
     part] (the parts it touched then, -1 for none)."""
@@ -1080,7 +1094,9 @@ def _jam_dict(row, model) -> dict:
     if w >= 0:
         p = int(np.asarray(model.wall_part)[w]) if w < model.n_walls else -1
         names = tuple(model.part_names)
-        where = f" part {names[p]!r} (wall {w})" if 0 <= p < len(names) else f" wall {w}"
+        drawn = _wall_drawn(model, w)
+        where = (f" part {names[p]!r} (wall {w}{', ' + drawn if drawn else ''})"
+                 if 0 <= p < len(names) else f" {_wall_label(model, w)}")
     what = {"seed": f"pressed into seed {int(other)} deeper than {DEEP_OVERLAP_FRACTION:.0%} of "
                     f"the smaller semi-axis",
             "wall": f"pressed into{where} deeper than {DEEP_OVERLAP_FRACTION:.0%} of its smaller "

@@ -135,6 +135,8 @@ class Model:
         seed: int, random seed used to build this model (recorded, not used by the engine).
         kind_names: tuple of seed-kind names; material_names: tuple of material names;
         part_names: tuple of part names; sensor_names: tuple of sensor names.
+        wall_names: tuple of W labels, where each wall was drawn (e.g. "ELLIPSE 2F on layer
+            GUARD"), for messages; empty: walls are named by index only.
     """
 
     shape: np.ndarray
@@ -185,6 +187,7 @@ class Model:
     material_names: tuple = ()
     part_names: tuple = ()
     sensor_names: tuple = ()
+    wall_names: tuple = ()
     wall_compliant: np.ndarray | None = None
 
     def __post_init__(self):

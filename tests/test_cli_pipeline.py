@@ -159,9 +159,11 @@ def test_run_report_export_compare(tmp_path):
     assert r.returncode == 0, r.stderr
     html = (out / "report.html").read_text()
     assert "http://" not in html and "https://" not in html
-    # 20 ms: no seed reaches the sensor yet, so the terminal gets no figures (the page says why)
-    assert json.loads((out / "stats.json").read_text())["n_events"] == 0
-    assert not [ln for ln in r.stdout.splitlines() if ln.startswith("seeding: ")], r.stdout
+    # 20 ms: no seed reaches the sensor yet, so the terminal says so (and the page says why)
+    st = json.loads((out / "stats.json").read_text())
+    assert st["n_events"] == 0
+    assert [ln for ln in r.stdout.splitlines() if ln.startswith("seeding: ")] == [
+        f"seeding: 0 seeds counted: {st['status']}"], r.stdout
 
     r = seedsim("export", out, "--vtk", "--csv", "-o", tmp_path / "exp")
     assert r.returncode == 0, r.stderr

@@ -463,12 +463,93 @@ def test_run_and_report_print_the_seeding_figures(tmp_path):
     r = seedsim("report", run, "--formats", "gif", "--size", "160x120")
     assert r.returncode == 0, r.stderr
     st = json.loads((run / "stats.json").read_text())
-    failed = [c["index"] for c in st["checks"] if not c["pass"]]
     names = {"quality_of_feed_index": "quality of feed", "multiples_index": "multiples",
-             "miss_index": "miss", "gbt6973.cv_qualified": "cv qualified"}
-    verdict = f"fails on {', '.join(names[k] for k in failed)}" if failed else "passes"
+             "miss_index": "miss", "gbt6973.cv_qualified": "cv qualified", "precision": "precision"}
+    failed = [names[c["index"]] for c in st["checks"] if c["pass"] is False]
+    unknown = [names[c["index"]] for c in st["checks"] if c["pass"] is None]
+    verdict = f"fails on {', '.join(failed)}" if failed else "passes"
+    verdict += f"; {', '.join(unknown)} n/a" if unknown else ""
+    assert st["n_spacings"] >= 20  # no "only N spacings"
+    cv = st["gbt6973"]["cv_qualified"]
     assert r.stdout.splitlines()[0] == (
         f"seeding: {st['n_events']} seeds counted, QFI {st['quality_of_feed_index']:.1f} %, miss "
-        f"{st['miss_index']:.1f} %, multiples {st['multiples_index']:.1f} %, spacing CV "
-        f"{st['cv_spacing']:.1f} % ({st['thresholds']['standard']}: {verdict})"), r.stdout
+        f"{st['miss_index']:.1f} %, multiples {st['multiples_index']:.1f} %, CV of qualified "
+        f"spacings {'n/a' if cv is None else f'{cv:.1f} %'} ({st['thresholds']['standard']}: "
+        f"{verdict})"), r.stdout
     assert st["n_events"] > 10
+
+
+def test_the_seeding_line_shows_a_check_not_made_as_n_a_and_too_few_seeds_as_such(tmp_path):
+    """A check that could not be made (stats.json "pass": null, "n/a" on the page) was printed as
+    a failure, and with 0-2 seeds counted the line vanished without a word."""
+    from reports.stats import compute_stats
+    from seedsim.pipeline import seeding_summary
+
+    # spacings 1, 1.1 and 3 Xr: two singles and a miss (33 %), so JB/T 10293 fails on miss
+    t = 0.1 * np.array([0.0, 1.0, 2.1, 5.1])
+    ev = {"time": t, "sensor": np.zeros(4, int), "direction": np.ones(4, int)}
+    st = compute_stats(ev, forward_speed_kmh=3.6, cells=10, wheel_rpm=60.0)
+    st["checks"][-1]["pass"] = None  # as evaluate() leaves a check it cannot make
+    na = st["checks"][-1]["index"].split(".")[-1].replace("_index", "").replace("_", " ")
+    (tmp_path / "stats.json").write_text(json.dumps(st))
+    line = seeding_summary(tmp_path)
+    failed = [c for c in st["checks"] if c["pass"] is False]
+    assert failed and na not in line.split("fails on ")[1].split(";")[0], line
+    assert line.endswith(f"; {na} n/a; only 3 spacings, one seed moves an index ~33 points)"), line
+    assert [n for n in st["notes"] if n.startswith(
+        "only 3 spacings: one seed more or less moves each index by about 33 points")], st["notes"]
+
+    for times in ([], [0.3], [0.3, 0.4]):
+        ev = {"time": np.array(times), "sensor": np.zeros(len(times), int),
+              "direction": np.ones(len(times), int)}
+        st = compute_stats(ev, forward_speed_kmh=3.6, cells=10, wheel_rpm=60.0)
+        (tmp_path / "stats.json").write_text(json.dumps(st))
+        n = len(times)
+        assert seeding_summary(tmp_path) == (
+            f"seeding: {n} seed{'' if n == 1 else 's'} counted: {st['status']}")
+
+
+def test_compare_takes_one_standard_for_all_and_marks_a_run_cut_short(tmp_path):
+    """`compare` had no --standard (a run re-reported under NY/T 1628 was still compared under
+    JB/T 10293, silently), and a run stopped by --max-steps read "finished" in the table."""
+    from reports.synthetic import write_synthetic_run
+
+    for k, name in enumerate(("a", "b")):
+        write_synthetic_run(tmp_path / name, n_seeds=12 + 2 * k, n_frames=15, dt_frame=0.02)
+    meta = json.loads((tmp_path / "b" / "run.json").read_text())
+    meta["duration"] = 3.0  # it ran to t_end = 0.28 s of 3 s: a --max-steps stop
+    (tmp_path / "b" / "run.json").write_text(json.dumps(meta))
+
+    r = seedsim("compare", tmp_path / "a", tmp_path / "b", "-o", tmp_path / "cmp",
+                "--standard", "NY/T 1628")
+    assert r.returncode == 0, r.stderr
+    data = json.loads((tmp_path / "cmp" / "comparison.json").read_text())
+    assert [row["standard"] for row in data["runs"]] == ["NY/T 1628-2008"] * 2
+    assert "stopped_at_s" not in data["runs"][0]
+    assert data["runs"][1]["stopped_at_s"] == pytest.approx(0.28)
+    assert data["runs"][1]["duration_s"] == 3.0
+    html = (tmp_path / "cmp" / "comparison.html").read_text()
+    assert "stopped at 0.28 s of 3 s (--max-steps)" in html
+
+    r = seedsim("compare", tmp_path / "a", tmp_path / "b", "-o", tmp_path / "cmp2",
+                "--standard", "ISO 9999")
+    assert r.returncode == 2 and r.stderr.startswith("seedsim: error: --standard: "), r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "cmp2").exists()
+
+
+@pytest.mark.parametrize("name, folder", [("../escape", "escape"), (".hidden", "hidden"),
+                                          ("rpm 30", "rpm_30"), ("..", "variant")])
+def test_a_variant_name_never_becomes_a_hidden_folder(name, folder):
+    from seedsim.sweep import _slug
+
+    assert _slug(name) == folder
+
+
+def test_quiet_run_still_says_where_the_run_went(tmp_path):
+    """`run -q` printed nothing, and a second run went to runs/<scene>-2 without a word."""
+    scene = tiny_scene(tmp_path, count=4, duration=0.002)
+    r = seedsim("run", scene, "-q", "--no-report", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    r2 = seedsim("run", scene, "-q", "--no-report", cwd=tmp_path)
+    assert r.stdout.splitlines() == ["run directory: runs/tiny"], r.stdout
+    assert r2.stdout.splitlines() == ["run directory: runs/tiny-2"], r2.stdout

@@ -65,6 +65,18 @@ def test_walls_match_the_drawing(tmp_path):
     # domain: the drawing's box plus the 0.05 m default margin
     assert model.domain == pytest.approx([lo[0] - 0.05, lo[1] - 0.05, hi[0] + 0.05,
                                           hi[1] + 0.05], abs=1e-6)
+    # each wall names the entity it was drawn as, on a layer of its own part (for messages)
+    assert len(model.wall_names) == model.n_walls
+    layers_of = {p: {ln.lower() for ln in ls} for p, ls in info.part_layers.items()}
+    for w, name in enumerate(model.wall_names):
+        entity, handle, on, layer_word, layer = name.split(" ")
+        assert (on, layer_word) == ("on", "layer")
+        found = doc.entitydb[handle]
+        assert found.dxftype() == entity and found.dxf.layer == layer
+        assert layer.lower() in layers_of[model.part_names[model.wall_part[w]]]
+        kind = {"LINE": WALL_SEGMENT, "ARC": WALL_ARC, "CIRCLE": WALL_ARC,
+                "ELLIPSE": WALL_ELLIPSE_ARC}.get(entity)
+        assert kind is None or model.wall_kind[w] == kind
 
 
 def test_rotation_centre_is_the_largest_circle_off_origin(tmp_path):
@@ -702,12 +714,15 @@ def test_a_scene_without_a_seed_wheel_is_told_its_report_has_no_spacing(tmp_path
     ({"report.forward_speed_kmh": 800.0}, "report.forward_speed_kmh: 800 km/h; planters sow at 4-16"),
     ({"domain.box": [-100.0, -100.0, 200.0, 250.0]}, "domain.box spans 350 m, "),
     ({"sensors": []}, "no [[sensors]]: no seed is counted"),
-], ids=["density-g-cm3", "gravity-up", "forward-speed", "domain-in-mm", "no-sensor"])
+    ({"run.output_interval": 5.0}, "run.output_interval: 5 s is longer than run.duration (0.5 s)"),
+], ids=["density-g-cm3", "gravity-up", "forward-speed", "domain-in-mm", "no-sensor",
+        "output-interval"])
 def test_values_that_run_but_are_likely_a_slip_are_named(tmp_path, override, says):
     """A density typed in g/cm³, gravity upwards, 800 km/h, a domain box in mm typed as m, or no
     sensor at all ran without a word (a designer's walk); the test meter itself says none of it."""
     _, base = compiled(tmp_path)
-    slips = ("kg/m^3; seeds are", "points up", "planters sow", "domain.box spans", "no [[sensors]]")
+    slips = ("kg/m^3; seeds are", "points up", "planters sow", "domain.box spans", "no [[sensors]]",
+             "is longer than run.duration")
     assert not [w for w in base.warnings if any(s in w for s in slips)], base.warnings
     (tmp_path / "slip").mkdir()
     _, info = compiled(tmp_path / "slip", overrides=override)

@@ -96,6 +96,18 @@ def test_remove_takes_the_jammed_seed_out_logs_it_and_finishes():
     # frames before the jam have the seed alive, frames after it do not
     assert frames[0].alive[0] and not frames[-1].alive[0]
 
+    # a model that knows where its walls were drawn names the entity too (the modeler's models
+    # do), and runs the same
+    model = _piston([0.0])
+    names = tuple(f"LINE {k + 1:X} on layer W{k}" for k in range(model.n_walls))
+    named, _ = _run(_with(model, wall_names=names))
+    assert "part 'casing' (wall 0, LINE 1 on layer W0)" in named.jams[0]["message"]
+    assert {k: v for k, v in named.jams[0].items() if k != "message"} == {
+        k: v for k, v in jam.items() if k != "message"}
+    stopped = simulate(_with(_piston([0.0], on_jam="stop"), wall_names=names),
+                       checkpoint_every_frame=False)
+    assert "seed 0: overlap with wall 0 (LINE 1 on layer W0) deeper than 20%" in stopped.message
+
 
 def test_the_other_seeds_run_on_exactly_as_without_the_jammed_one():
     free = (0.05, 0.0)  # clear of the piston and the casing
@@ -176,14 +188,18 @@ def _hash_as_before(model, fields):
 
 
 def test_runs_written_before_on_jam_existed_can_still_resume():
-    from seedsim.pipeline import model_fingerprints
+    from seedsim.pipeline import _LABEL_FIELDS, model_fingerprints
 
-    names = list(Model.__dataclass_fields__)
+    names = [f for f in Model.__dataclass_fields__ if f not in _LABEL_FIELDS]
     session3 = [f for f in names if f != "on_jam"]
     session2 = [f for f in session3 if f != "wall_compliant"]
     stop = _piston([0.0], on_jam="stop")
     assert {_hash_as_before(stop, session3), _hash_as_before(stop, session2),
             _hash_as_before(stop, names)} == model_fingerprints(stop)
+    # where the walls were drawn is a label, not the model: a run made before wall_names existed
+    # (or from a drawing whose layers were renamed) resumes
+    labelled = _with(stop, wall_names=tuple(f"LINE {k} on layer A" for k in range(stop.n_walls)))
+    assert model_fingerprints(labelled) == model_fingerprints(stop)
     # a model that uses the new field is not the model an older run was made with
     remove = _piston([0.0], on_jam="remove")
     assert model_fingerprints(remove) == {_hash_as_before(remove, names)}

@@ -96,6 +96,13 @@ def test_layer_not_in_drawing_lists_layers(tmp_path):
     assert msg.endswith("(layers: BAFFLE, FILL, HOPPER, HOUSING, SENSOR, WHEEL)")
 
 
+@pytest.mark.parametrize("typed", ["wheel ", " Wheel", "whele"])
+def test_a_layer_typed_with_spaces_or_another_case_is_suggested(tmp_path, typed):
+    """"m-rotor " (a trailing space) got no suggestion, although layers match without case."""
+    msg = error_of(tmp_path, edit(BASE, 'layers = ["WHEEL"]', f'layers = ["{typed}"]'))
+    assert f'layer "{typed}" not in drawing meter.dxf; did you mean "WHEEL"?' in msg, msg
+
+
 def test_layer_in_two_parts(tmp_path):
     msg = error_of(tmp_path, edit(BASE, '"hopper", "BAFFLE"', '"hopper", "WHEEL"'))
     assert 'parts.housing.layers[2]: layer "WHEEL" is already used by part "wheel"' in msg
