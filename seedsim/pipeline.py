@@ -157,6 +157,7 @@ class _Progress:
         self.quiet = quiet
         self.duration = duration
         self._bar = None
+        self._label = None
         self._t0 = time.perf_counter()
         if quiet:
             return
@@ -171,7 +172,10 @@ class _Progress:
             TimeRemainingColumn(),
             transient=False,
         )
-        self._task = self._bar.add_task(label, total=duration, t=0.0, alive=0, sps=0.0)
+        self._label = label
+        # until the first frame the engine loads, or compiles (~1.5 min on a first run)
+        self._task = self._bar.add_task(f"{label} (loading the engine; the first run compiles it, "
+                                        f"~1.5 min)", total=duration, t=0.0, alive=0, sps=0.0)
 
     def __enter__(self):
         if self._bar is not None:
@@ -186,6 +190,9 @@ class _Progress:
     def update(self, t: float, alive: int, steps: int) -> None:
         if self._bar is None:
             return
+        if self._label is not None:  # the first frame: the engine is loaded
+            self._bar.update(self._task, description=self._label)
+            self._label = None
         if steps == 0:  # the first frame: time the rate from here, after kernel loading
             self._t0 = time.perf_counter()
         elapsed = max(time.perf_counter() - self._t0, 1e-9)
