@@ -174,8 +174,9 @@ class _Progress:
         )
         self._label = label
         # until the first frame the engine loads, or compiles (~1.5 min on a first run)
-        self._task = self._bar.add_task(f"{label} (loading the engine; the first run compiles it, "
-                                        f"~1.5 min)", total=duration, t=0.0, alive=0, sps=0.0)
+        self._task = self._bar.add_task(f"{label} (loading the engine; a machine's first run "
+                                        f"compiles it, ~1.5 min)", total=duration, t=0.0, alive=0,
+                                        sps=0.0)
 
     def __enter__(self):
         if self._bar is not None:
@@ -485,7 +486,8 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
         shutil.rmtree(tmp_root, ignore_errors=True)
         outcome.run_dir = None
     elif not quiet:
-        print(f"run directory: {run_dir}  ({status}; {result.steps} steps, {wall:.1f} s)")
+        print(f"run directory: {run_dir}  ({status} at t = {result.t_end:.4g} s; {result.steps} "
+              f"steps in {wall:.1f} s)")
         if status == "finished" and result.t_end < model.duration - 0.5 * model.dt:
             print(f"stopped at t = {result.t_end:.4g} s of {model.duration:g} s (--max-steps); "
                   f"continue with: seedsim run --resume {run_dir}")
@@ -567,9 +569,11 @@ def seeding_summary(run_dir) -> str | None:
                     f"{st.get('status', 'no statistics')}")
         checks = st.get("checks") or ()
         failed = [_check_name(c) for c in checks if c.get("pass") is False]
+        passed = [c for c in checks if c.get("pass") is True]
         unknown = [_check_name(c) for c in checks if c.get("pass") is None]
         standard = (st.get("thresholds") or {}).get("standard", "")
-        verdict = f"{standard}: " + (f"fails on {', '.join(failed)}" if failed else "passes")
+        verdict = f"{standard}: " + (f"fails on {', '.join(failed)}" if failed else
+                                     "passes" if passed else "not judged")
         if unknown:
             verdict += f"; {', '.join(unknown)} n/a"
         k = int(st.get("n_spacings") or 0)
@@ -585,8 +589,10 @@ def seeding_summary(run_dir) -> str | None:
 
 
 def _check_name(check: dict) -> str:
-    """A stats.json check's index as a short name: "miss_index" -> "miss"."""
-    return str(check["index"]).split(".")[-1].replace("_index", "").replace("_", " ")
+    """A stats.json check's index as a short name: "miss_index" -> "miss",
+    "gbt6973.cv_qualified" -> "cv qualified", "flow.cv" -> "flow cv"."""
+    name = str(check["index"]).removeprefix("gbt6973.").replace("_index", "")
+    return name.replace(".", " ").replace("_", " ")
 
 
 def build_report(run_dir, *, formats=None, fps=None, size=None, quiet=True, standard=None,

@@ -374,6 +374,8 @@ def _rereport(run_path: Path, meta: dict, info: dict, report: bool) -> str | Non
     if diff is None:
         return None
     meta["report"] = now
+    if isinstance(meta.get("scene"), dict) and "report" in (info.get("scene_dict") or {}):
+        meta["scene"]["report"] = info["scene_dict"]["report"]  # the page shows the scene too
     write_json_atomic(run_path / "run.json", meta)
     pipeline._drop_report_files(run_path)  # they were made under the old settings
     if report:

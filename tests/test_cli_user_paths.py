@@ -499,6 +499,15 @@ def test_the_seeding_line_shows_a_check_not_made_as_n_a_and_too_few_seeds_as_suc
     assert [n for n in st["notes"] if n.startswith(
         "only 3 spacings: one seed more or less moves each index by about 33 points")], st["notes"]
 
+    # a standard none of whose limits could be checked does not "pass": DB32/T 1026's one limit
+    # is the flow CV, which these 4 seeds do not give
+    st = compute_stats(ev, forward_speed_kmh=3.6, cells=10, wheel_rpm=60.0, standard="DB32/T 1026")
+    assert [c["pass"] for c in st["checks"]] == [None] and st["checks"][0]["index"] == "flow.cv"
+    (tmp_path / "stats.json").write_text(json.dumps(st))
+    assert seeding_summary(tmp_path).endswith(
+        f"({st['thresholds']['standard']}: not judged; flow cv n/a; only 3 spacings, one seed "
+        f"moves an index ~33 points)")
+
     for times in ([], [0.3], [0.3, 0.4]):
         ev = {"time": np.array(times), "sensor": np.zeros(len(times), int),
               "direction": np.ones(len(times), int)}

@@ -136,6 +136,8 @@ def test_a_changed_report_setting_reports_a_kept_run_again_without_rerunning_it(
     assert res["rpm40"]["message"] == "already finished; not rerun"
     assert (run / "trajectory.h5").stat().st_mtime_ns == h5
     assert run_json(run)["report"]["forward_speed_kmh"] == 4.0
+    # the resolved scene the page shows says 4 km/h too (it said 8 beside a table row of 4)
+    assert run_json(run)["scene"]["report"]["forward_speed_kmh"] == 4.0
     assert json.loads((run / "stats.json").read_text())["xr_m"] == pytest.approx(0.5 * xr_before, rel=1e-12)
     cmp_after = {row["label"]: row for row in
                  json.loads((out / "comparison" / "comparison.json").read_text())["runs"]}
