@@ -87,6 +87,7 @@ BIRTH_WALL_SPACING = 0.1  # moving walls sampled every 0.1 of the smallest bound
 MAX_CHUNK_STEPS = 5000
 JAM_LIMIT = 0.1             # on_jam = "remove": fail when more than this fraction of the seeds born
 JAM_MIN = 5                 # ... and more than this many seeds have jammed
+JAM_COLS = 11               # columns of a jam-log row (`_jam_dict`); checkpoints before session 17 have 9
 
 FAIL_NAN = 1
 FAIL_DEEP_PAIR = 2
@@ -735,7 +736,10 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
         fstate[:] = st["fstate"]
         energy = {k: float(st["energy_" + k]) for k in ("ke_in", "pe_in", "pe_out")}
         regrowths = int(st["regrowths"])
-        jam_log = [list(map(float, r)) for r in np.asarray(st.get("jam_log", np.zeros((0, 9))))]
+        saved = np.asarray(st.get("jam_log", np.zeros((0, JAM_COLS))), dtype=np.float64)
+        if saved.shape[1:] == (9,):  # a checkpoint from before the walls were logged: none known
+            saved = np.hstack([saved, np.full((saved.shape[0], 2), -1.0)])
+        jam_log = [list(map(float, r)) for r in saved]
         init = False
     else:
         step = 0
@@ -750,7 +754,7 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
         lists = Lists(0, 64, 64, warm_w)
         energy = {"ke_in": 0.0, "pe_in": 0.0, "pe_out": 0.0}
         regrowths = 0
-        jam_log = []  # rows [seed, t, x, y, cause (FAIL_*), wall, other seed, part, part]
+        jam_log = []  # rows of JAM_COLS: see _jam_dict
         init = True
     floor_e = float(np.sum(setup.props["mass"] * np.linalg.norm(g) * setup.props["rb"])) + 1e-12
     ecap0 = 1024
@@ -865,7 +869,7 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
         st = {"step": np.int64(step), "t": np.float64(step * setup.dt), "status": status.copy(),
               "pose_ref": pose_ref.copy(), "counters": counters.copy(), "fstate": fstate.copy(),
               "regrowths": np.int64(regrowths),
-              "jam_log": np.array(jam_log, dtype=np.float64).reshape(-1, 9)}
+              "jam_log": np.array(jam_log, dtype=np.float64).reshape(-1, JAM_COLS)}
         for k in last:
             st["last_" + k] = last[k].copy()
         for k, v in energy.items():
@@ -891,33 +895,37 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
                        part_offset=pp[:, 1:3].copy(), state=state))
 
     def touched_parts(i, lists) -> list:
-        """The parts live seed i touched at the last step (ascending part index)."""
-        parts = set()
+        """The parts live seed i touched at the last step, as (part, a wall of it in contact)
+        pairs in ascending part index."""
+        parts = {}
         if lists is None or not (0 <= i < lists.n):
             return []
         wp = np.asarray(setup.model.wall_part)
         for e in range(int(lists.wl_start[i]), int(lists.wl_start[i + 1])):
             if lists.wcode[e] in (1, 2, 4, 5):
-                parts.add(int(wp[int(lists.wl_w[e])]))
-        return sorted(parts)
+                w = int(lists.wl_w[e])
+                parts.setdefault(int(wp[w]), w)
+        return sorted(parts.items())
 
     def fail_message(live, lists=None, hint=True) -> str:
         code = int(counters[10])
         i = int(counters[11])
         t = step * setup.dt
         oid = int(live.ids[i]) if 0 <= i < live.n else -1
+        # where the seed was: the designer looks there in the drawing (mm, its usual unit)
+        at = (f", at ({live.pos[i, 0] * 1e3:.2f}, {live.pos[i, 1] * 1e3:.2f}) mm"
+              if 0 <= i < live.n else "")
         why = ""
         if hint and code in (FAIL_DEEP_PAIR, FAIL_DEEP_WALL, FAIL_TUNNEL):
-            names = tuple(setup.model.part_names)
-            idx = touched_parts(i, lists)
-            parts = [names[p] if p < len(names) else f"part {p}" for p in idx]
-            moving = [name for p, name in zip(idx, parts) if setup.pmoving[p]]
+            touched = touched_parts(i, lists)
+            parts = [_part_label(setup.model, p, w) for p, w in touched]
+            moving = [name for (p, _), name in zip(touched, parts) if setup.pmoving[p]]
             if len(parts) >= 2:
-                why = (f" (caught between {parts[0]!r} and {parts[1]!r}: a gap of the drawing "
+                why = (f" (caught between {parts[0]} and {parts[1]}: a gap of the drawing "
                        f"narrower than the seed there; [run] on_jam = \"remove\" takes such seeds "
                        f"out as jammed and goes on)")
             elif moving:
-                why = (f" (pressed against the moving part {moving[0]!r}, likely by other seeds: a "
+                why = (f" (pressed against the moving part {moving[0]}, likely by other seeds: a "
                        f"jam, unless dt is too large or the stiffness too low for these speeds; "
                        f"[run] on_jam = \"remove\" takes such seeds out as jammed and goes on)")
         if code == FAIL_NAN:
@@ -929,19 +937,19 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
             lim = DEEP_OVERLAP_FRACTION * min(live.minsemi[i], live.minsemi[j])
             return (f"seeds {oid} and {oj}: overlap {fstate[1]:.3g} m deeper than "
                     f"{DEEP_OVERLAP_FRACTION:.0%} of the smaller semi-axis ({lim:.3g} m) at "
-                    f"t = {t:.6g} s" + (why or (" (dt too large or stiffness too low for these speeds)"
-                                              if hint else "")))
+                    f"t = {t:.6g} s{at}" + (why or (" (dt too large or stiffness too low for these "
+                                                  "speeds)" if hint else "")))
         if code == FAIL_DEEP_WALL:
             return (f"seed {oid}: overlap with {_wall_label(setup.model, int(counters[12]))} "
                     f"deeper than {DEEP_OVERLAP_FRACTION:.0%} of its smaller semi-axis at "
-                    f"t = {t:.6g} s"
+                    f"t = {t:.6g} s{at}"
                     + (why or (" (dt too large or wall stiffness too low for these speeds)"
                                if hint else "")))
         if code == FAIL_TUNNEL:
             return (f"seed {oid}: its centre tunnelled through "
                     f"{_wall_label(setup.model, int(counters[12]))} at "
-                    f"t = {t:.6g} s" + (why or (" (dt too large or stiffness too low for these speeds)"
-                                              if hint else "")))
+                    f"t = {t:.6g} s{at}" + (why or (" (dt too large or stiffness too low for these "
+                                                  "speeds)" if hint else "")))
         return f"unknown failure code {code} at t = {t:.6g} s"
 
     def take_jam(live, lists) -> str:
@@ -961,13 +969,15 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
         fstate[1] = 0.0
         if not (0 <= i < live.n) or live.alive[i] == 0:  # gone through a sensor in that very step
             return ""
-        # the parts it touched at that step: what pinched it (the first two, by part index)
-        parts = touched_parts(i, lists)[:2] + [-1, -1]
+        # the parts it touched at that step, and a wall of each: what pinched it (the first two,
+        # by part index)
+        touched = touched_parts(i, lists)[:2] + [(-1, -1), (-1, -1)]
         live.alive[i] = 0
         live.rm_reason[i] = 3
         jam_log.append([float(live.ids[i]), step * setup.dt, float(live.pos[i, 0]),
                         float(live.pos[i, 1]), float(code), float(wall), float(other),
-                        float(parts[0]), float(parts[1])])
+                        float(touched[0][0]), float(touched[1][0]), float(touched[0][1]),
+                        float(touched[1][1])])
         born = int(np.sum(status != STATUS_UNBORN))
         if len(jam_log) > max(JAM_MIN, JAM_LIMIT * born):
             return (f"{len(jam_log)} of the {born} seeds fed jammed (more than {JAM_LIMIT:.0%}): "
@@ -1084,10 +1094,19 @@ def _wall_label(model, w: int) -> str:
     return f"wall {w} ({drawn})" if drawn else f"wall {w}"
 
 
+def _part_label(model, p: int, w: int = -1) -> str:
+    """"'casing'", or "'casing' (LINE 58 on layer HOPPER)" with where its wall w was drawn."""
+    names = tuple(model.part_names)
+    name = repr(names[p]) if 0 <= p < len(names) else f"part {p}"
+    drawn = _wall_drawn(model, w)
+    return f"{name} ({drawn})" if drawn else name
+
+
 def _jam_dict(row, model) -> dict:
-    """One `Result.jams` entry from a jam-log row [seed, t, x, y, cause, wall, other seed, part,
-    part] (the parts it touched then, -1 for none)."""
-    seed, t, x, y, code, wall, other, p0, p1 = row
+    """One `Result.jams` entry from a jam-log row of JAM_COLS [seed, t, x, y, cause, wall, other
+    seed, part, part, wall of the first part, wall of the second] (the parts it touched then and
+    a wall of each in contact, -1 for none)."""
+    seed, t, x, y, code, wall, other, p0, p1, w0, w1 = row
     cause = {FAIL_DEEP_PAIR: "seed", FAIL_DEEP_WALL: "wall", FAIL_TUNNEL: "tunnel"}.get(int(code), "?")
     w = int(wall)
     where = ""
@@ -1106,7 +1125,8 @@ def _jam_dict(row, model) -> dict:
     touched = [names[int(p)] if int(p) < len(names) else f"part {int(p)}" for p in (p0, p1) if p >= 0]
     msg = f"seed {int(seed)} jammed at t = {t:.6g} s at ({x * 1e3:.2f}, {y * 1e3:.2f}) mm: {what}"
     if len(touched) == 2:
-        msg += f", caught between {touched[0]!r} and {touched[1]!r}"
+        msg += (f", caught between {_part_label(model, int(p0), int(w0))} and "
+                f"{_part_label(model, int(p1), int(w1))}")
     return {"seed": int(seed), "t": float(t), "x": float(x), "y": float(y), "cause": cause,
             "wall": w, "other": int(other), "parts": touched, "message": msg}
 

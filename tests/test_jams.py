@@ -102,11 +102,18 @@ def test_remove_takes_the_jammed_seed_out_logs_it_and_finishes():
     names = tuple(f"LINE {k + 1:X} on layer W{k}" for k in range(model.n_walls))
     named, _ = _run(_with(model, wall_names=names))
     assert "part 'casing' (wall 0, LINE 1 on layer W0)" in named.jams[0]["message"]
+    assert named.jams[0]["message"].endswith(
+        "caught between 'casing' (LINE 1 on layer W0) and 'piston' (LINE 2 on layer W1)")
     assert {k: v for k, v in named.jams[0].items() if k != "message"} == {
         k: v for k, v in jam.items() if k != "message"}
     stopped = simulate(_with(_piston([0.0], on_jam="stop"), wall_names=names),
                        checkpoint_every_frame=False)
     assert "seed 0: overlap with wall 0 (LINE 1 on layer W0) deeper than 20%" in stopped.message
+    # the stop says where the seed was, as the jam log does (the same step of the same motion)
+    j = named.jams[0]
+    assert f"at t = {j['t']:.6g} s, at ({j['x'] * 1e3:.2f}, {j['y'] * 1e3:.2f}) mm" in stopped.message
+    assert ("caught between 'casing' (LINE 1 on layer W0) and 'piston' (LINE 2 on layer W1)"
+            in stopped.message), stopped.message
 
 
 def test_the_other_seeds_run_on_exactly_as_without_the_jammed_one():
@@ -137,6 +144,18 @@ def test_a_resumed_run_keeps_its_jams_and_ends_as_the_uninterrupted_one():
     assert rest.jams == full.jams and len(full.jams) == 2
     np.testing.assert_array_equal(frames_rest[-1].pos, frames_full[-1].pos)
     assert rest.counters == {**full.counters, "overflow_regrowths": rest.counters["overflow_regrowths"]}
+
+    # a checkpoint written before the walls of the pinching parts were logged (9 columns) resumes:
+    # its jams keep their seeds, times and parts, and say "caught between" without the walls
+    old = dict(frames_first[-1].state)
+    old["jam_log"] = np.asarray(old["jam_log"])[:, :9]
+    named = _with(model, wall_names=("LINE 1 on layer A", "LINE 2 on layer B"))
+    resumed, _ = _run(named, resume=old)
+    assert len(resumed.jams) == 2 and resumed.t_end == full.t_end
+    for before, after in zip(full.jams, resumed.jams):
+        assert {k: v for k, v in after.items() if k != "message"} == {
+            k: v for k, v in before.items() if k != "message"}
+        assert after["message"].endswith("caught between 'casing' and 'piston'")
 
 
 def test_model_on_jam_is_validated():
