@@ -1,7 +1,8 @@
 """Comparison of several runs (design variants): one table, overlaid histograms, index bars.
 
 `write_comparison(run_dirs, out_dir)` writes into `out_dir`:
-    comparison.json   per run: label, path, status, error (if unusable), stopped_at_s and
+    comparison.json   per run: label, path, status, message (why a failed or interrupted run
+                      stopped), error (if unusable), stopped_at_s and
                       duration_s (a run stopped by --max-steps, which says "finished"), the indices
                       (quality_of_feed_index, multiples_index, miss_index, precision,
                       precision_cv_mean, gbt6973 cv_qualified, flow cv, seeds-per-cell shares),
@@ -80,6 +81,8 @@ def collect(run_dirs, labels=None, standard: str | None = None) -> list[dict]:
             run = open_run(path)
             row["label"] = _label(run, label)
             row["status"] = run.status
+            if run.status in ("failed", "interrupted") and run.message:
+                row["message"] = str(run.message)  # why: the table says it under the rows
             if run.status == "finished" and stopped_early(run.meta):  # at --max-steps
                 row["stopped_at_s"] = float(run.meta.get("t_end") or 0.0)
                 row["duration_s"] = float(run.meta.get("duration") or 0.0)
@@ -133,6 +136,8 @@ def _distinct_labels(rows) -> None:
 def _summary_row(row: dict) -> dict:
     st = row["stats"]
     out = {k: row[k] for k in ("label", "path", "status", "error", "jammed")}
+    if "message" in row:
+        out["message"] = row["message"]
     if "stopped_at_s" in row:
         out["stopped_at_s"] = row["stopped_at_s"]
         out["duration_s"] = row["duration_s"]
@@ -341,11 +346,14 @@ def write_comparison(run_dirs, out_dir, *, labels=None, standard: str | None = N
             + f"<td>{cells}</td><td class=\"num\">{fmt(s['jammed'])}</td>"
             f"<td>{esc(s['standard'])}</td></tr>"
         )
+    why = "".join(f"<li>{esc(s['label'])} ({esc(s['status'])}): {esc(s['message'])}</li>"
+                  for s in summary if s.get("message"))
     html = (
         "<h1>seedsim comparison</h1>"
         + (_variants_html(variants) if variants is not None else "")
         + f'<section id="table"><h2>Indices</h2><table>{head}{"".join(body)}</table>'
-        '<p class="note">Green / red: within / outside the standard\'s limit for that run\'s Xr. '
+        + (f'<p class="note">Runs that did not finish, and why:</p><ul>{why}</ul>' if why else "")
+        + '<p class="note">Green / red: within / outside the standard\'s limit for that run\'s Xr. '
         "Classes relative to Xr: multiple ≤ 0.5 Xr, miss &gt; 1.5 Xr.</p></section>"
         f'<section id="histograms"><h2>Spacing distributions</h2>'
         f'<img class="plot" alt="histograms" src="{data_uri(hist)}"></section>'

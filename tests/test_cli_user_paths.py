@@ -528,17 +528,26 @@ def test_compare_takes_one_standard_for_all_and_marks_a_run_cut_short(tmp_path):
     meta = json.loads((tmp_path / "b" / "run.json").read_text())
     meta["duration"] = 3.0  # it ran to t_end = 0.28 s of 3 s: a --max-steps stop
     (tmp_path / "b" / "run.json").write_text(json.dumps(meta))
+    write_synthetic_run(tmp_path / "c", n_seeds=12, n_frames=15, dt_frame=0.02)
+    meta = json.loads((tmp_path / "c" / "run.json").read_text())
+    meta.update(status="failed", message="seed 3: overlap with wall 81 (LINE 4C on layer BELT) "
+                                         "deeper than 20% of its smaller semi-axis")
+    (tmp_path / "c" / "run.json").write_text(json.dumps(meta))
 
-    r = seedsim("compare", tmp_path / "a", tmp_path / "b", "-o", tmp_path / "cmp",
+    r = seedsim("compare", tmp_path / "a", tmp_path / "b", tmp_path / "c", "-o", tmp_path / "cmp",
                 "--standard", "NY/T 1628")
     assert r.returncode == 0, r.stderr
     data = json.loads((tmp_path / "cmp" / "comparison.json").read_text())
-    assert [row["standard"] for row in data["runs"]] == ["NY/T 1628-2008"] * 2
+    assert [row["standard"] for row in data["runs"]] == ["NY/T 1628-2008"] * 3
     assert "stopped_at_s" not in data["runs"][0]
     assert data["runs"][1]["stopped_at_s"] == pytest.approx(0.28)
     assert data["runs"][1]["duration_s"] == 3.0
     html = (tmp_path / "cmp" / "comparison.html").read_text()
     assert "stopped at 0.28 s of 3 s (--max-steps)" in html
+    # the table said "failed" and never why
+    assert [row.get("message") for row in data["runs"]] == [None, None, meta["message"]]
+    assert ("<li>c (failed): seed 3: overlap with wall 81 (LINE 4C on layer BELT) deeper than 20% "
+            "of its smaller semi-axis</li>") in html
 
     r = seedsim("compare", tmp_path / "a", tmp_path / "b", "-o", tmp_path / "cmp2",
                 "--standard", "ISO 9999")
