@@ -9,9 +9,6 @@ from __future__ import annotations
 
 import csv
 import json
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import ezdxf
@@ -20,6 +17,7 @@ import pytest
 
 from modeler import SceneError, compile_scene, load_scene
 from reports.stats import compute_stats
+from test_cli_pipeline import seedsim
 from test_modeler_support import BASE, edit, make_scene
 
 RATE = 20.0  # seeds/s, the feed's and the report's
@@ -71,10 +69,7 @@ def _drop_tube(tmp_path: Path) -> Path:
 
 def test_a_drop_meter_with_a_release_rate_gets_spacing_statistics(tmp_path):
     scene = _drop_tube(tmp_path)
-    env = dict(os.environ, MPLBACKEND="Agg")
-    out = subprocess.run([sys.executable, "-m", "seedsim.cli", "run", str(scene), "-o",
-                          str(tmp_path / "run")], capture_output=True, text=True, env=env,
-                         timeout=900)
+    out = seedsim("run", scene, "-o", tmp_path / "run")
     assert out.returncode == 0, out.stderr
     assert "no rotating part" not in out.stderr
     st = json.loads((tmp_path / "run" / "stats.json").read_text())
