@@ -517,8 +517,8 @@ def _unborn_warning(label: str, model, info, result) -> str | None:
         return None
     caps = ", ".join(str(c) for c in (info.get("feed_capacity") or ()))
     return (f"{label}: {due - born} of the {due} seeds due by t = {float(result.t_end):.4g} s were not "
-            f"born: their places in the feed region were still taken (usable places per feed: "
-            f"{caps}); lower the rate, enlarge the region or start later")
+            f"born: their places in the feed region were still taken, by seeds or by a moving part "
+            f"(usable places per feed: {caps}); lower the rate, enlarge the region or start later")
 
 
 def require_run_dir(path) -> Path:

@@ -5,8 +5,10 @@ Python drives, Numba steps. `simulate` validates the model, resolves the scene's
 once per part, and then alternates between
 
 * Python, at chunk boundaries (frames, births, events, capacity overflow): births (a seed whose
-  birth spot overlaps a live seed, or lies within its bounding radius of a moving part's wall,
-  waits, retried every `BIRTH_RETRY_STEPS`), compaction of the
+  birth spot overlaps a live seed, lies within its bounding radius of a moving part's wall, or
+  has been swept over by a closed outline of a moving part since t = 0 (it is inside that part's
+  body, or a drum's chamber has moved off it) waits, retried every `BIRTH_RETRY_STEPS`),
+  compaction of the
   removed seeds out of the live arrays (cost follows the live count; `ids` maps back to the
   original index), sensor events to `on_events`, frames to `on_frame`, the kinetic-energy
   watchdog, `stop()`;
@@ -559,6 +561,14 @@ class _Setup:
                                              BIRTH_WALL_SPACING * rbmin))
                             for p in np.flatnonzero(self.pmoving)]
         self.birth_wall_slack = BIRTH_WALL_SPACING * rbmin
+        # ... and only where no closed outline of a moving part has swept over the spot since then
+        # (a seed placed clear of a wheel's walls can still lie inside its solid body later)
+        loops = (_loop_walls(wall_kind, wall_params, joint, self.pmoving[wall_part] == 1) if W
+                 else np.zeros(0, dtype=bool))
+        self.birth_loops = [(p, _loop_segments(wall_kind[sel], wall_params[sel],
+                                               BIRTH_WALL_SPACING * rbmin))
+                            for p in np.flatnonzero(self.pmoving)
+                            for sel in [(wall_part == p) & loops] if sel.any()]
         self.ppose = np.zeros((P, 6))
         self.pcs = np.zeros((P, 2))
         self.pcs[:, 0] = 1.0
@@ -655,14 +665,70 @@ def _wall_points(kind, params, spacing: float) -> np.ndarray:
     return np.concatenate(pts)
 
 
-def _moving_part_frames(setup, t: float) -> list:
-    """[((cos, sin, cx, cy, off_x, off_y), points), ...] of the moving parts at time t [s]."""
+def _loop_walls(kind, params, joint, among) -> np.ndarray:
+    """(W,) bool: the walls of `among` on closed outlines, the 2-core of the joint graph: a wall is
+    pruned while one of its ends has no neighbour left (a full circle or ellipse has no ends and
+    stays). kind (W,), params (W, 8): as in `solver.model`; joint (W, 2, JOINT_MAX) int64: the
+    neighbours of `solver.walls.wall_joints`, -1 as padding; among (W,) bool: the walls to sort."""
+    keep = np.asarray(among, dtype=bool).copy()
+    span = np.where(kind == 1, params[:, 4] - params[:, 3], params[:, 6] - params[:, 5])
+    closed = (kind != 0) & (span >= 2.0 * math.pi * (1.0 - 1e-12))
+
+    def loose(w) -> bool:  # an end with no neighbour left
+        if closed[w]:
+            return False
+        return any(not any(keep[v] for v in joint[w, e] if v >= 0) for e in (0, 1))
+
+    todo = [int(w) for w in np.flatnonzero(keep)]
+    while todo:
+        w = todo.pop()
+        if keep[w] and loose(w):
+            keep[w] = False
+            todo.extend(int(v) for v in joint[w].ravel() if v >= 0 and keep[v])
+    return keep
+
+
+def _loop_segments(kind, params, spacing: float) -> np.ndarray:
+    """(K, 4) [m] chords x0, y0, x1, y1 of the walls sampled at `spacing` (`_wall_points`, wall by
+    wall), for the even-odd test of `_inside_loops`."""
+    out = [np.zeros((0, 4))]
+    for k, q in zip(kind, params):
+        pts = _wall_points(np.array([k]), q[None, :], spacing)
+        out.append(np.column_stack([pts[:-1], pts[1:]]))
+    return np.concatenate(out)
+
+
+def _inside_loops(x, frame, segs) -> bool:
+    """Whether world point x [m] lies inside an odd number of the closed outlines sampled as `segs`
+    ((K, 4) chords in the part's frame, `_loop_segments`) of a part posed as `frame`."""
+    if segs.shape[0] == 0:
+        return False
+    xl, yl = _to_part_frame(x, frame)
+    y0, y1 = segs[:, 1], segs[:, 3]
+    cross = (y0 > yl) != (y1 > yl)
+    if not cross.any():
+        return False
+    s = segs[cross]
+    xc = s[:, 0] + (yl - s[:, 1]) * (s[:, 2] - s[:, 0]) / (s[:, 3] - s[:, 1])
+    return bool(np.count_nonzero(xc > xl) % 2)
+
+
+def _to_part_frame(x, frame) -> tuple:
+    """World point x [m] into a part's frame (`_moving_part_frames`): R(-phi)(x - c - off) + c."""
+    c, s, cx, cy, ox, oy = frame
+    ux, uy = x[0] - cx - ox, x[1] - cy - oy
+    return c * ux + s * uy + cx, -s * ux + c * uy + cy
+
+
+def _moving_part_frames(setup, t: float, items=None) -> list:
+    """[((cos, sin, cx, cy, off_x, off_y), data), ...] of the moving parts at time t [s], for the
+    [(part, data), ...] of `items` (default: `setup.birth_walls`, data = the wall points)."""
     m = setup.model
     pose = part_pose(t, m.part_motion, np.asarray(m.part_t).reshape(setup.P, -1),
                      np.asarray(m.part_omega).reshape(setup.P, -1),
                      np.asarray(m.part_vel).reshape(setup.P, -1, 2))
     out = []
-    for p, pts in setup.birth_walls:
+    for p, pts in (setup.birth_walls if items is None else items):
         cx, cy = setup.part_center[p]
         out.append(((math.cos(pose[p, 0]), math.sin(pose[p, 0]), cx, cy, pose[p, 1], pose[p, 2]), pts))
     return out
@@ -672,9 +738,7 @@ def _near_points(x, frame, pts, r: float) -> bool:
     """Whether world point x [m] lies within r [m] of `pts` (a part's frame, `_moving_part_frames`)."""
     if pts.shape[0] == 0:
         return False
-    c, s, cx, cy, ox, oy = frame
-    ux, uy = x[0] - cx - ox, x[1] - cy - oy  # into the part frame: R(-phi)(x - c - offset) + c
-    xl, yl = c * ux + s * uy + cx, -s * ux + c * uy + cy
+    xl, yl = _to_part_frame(x, frame)
     return bool(((pts[:, 0] - xl) ** 2 + (pts[:, 1] - yl) ** 2).min() < r * r)
 
 
@@ -807,11 +871,17 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
         occ_disc = live.isdisc[keep_alive]
         new = []
         moved = _moving_part_frames(setup, step * setup.dt) if setup.birth_walls and step > 0 else ()
+        swept = (list(zip(_moving_part_frames(setup, 0.0, setup.birth_loops),
+                          _moving_part_frames(setup, step * setup.dt, setup.birth_loops)))
+                 if setup.birth_loops and step > 0 else ())
         for i in due:
             p = last["pos"][i]
             if any(_near_points(p, frame, pts, rb[i] + setup.birth_wall_slack)
                    for frame, pts in moved):
                 continue  # a moving part's wall is where it would be born: wait, as for a seed
+            if any(_inside_loops(p, f0, segs) != _inside_loops(p, f1, segs)
+                   for (f0, segs), (f1, _) in swept):
+                continue  # a moving outline has swept over the spot since t = 0: inside its body
             if step > 0 and occ_pos.shape[0]:
                 d = np.hypot(occ_pos[:, 0] - p[0], occ_pos[:, 1] - p[1])
                 near = np.nonzero(d < occ_rb + rb[i])[0]

@@ -195,6 +195,81 @@ def test_birth_waits_while_a_moving_wall_covers_the_spot(shape):
     assert all(np.hypot(*(f.pos[0] - [0.0, y])) < 1e-12 for f in frames if f.alive[0])  # untouched
 
 
+@pytest.mark.parametrize("shape", [None, [[0.0035, 0.0025, 3.0, 3.0]]], ids=["disc", "superellipse"])
+def test_birth_waits_while_a_moving_body_covers_the_spot(shape):
+    """A closed outline sweeping over a birth place covers it with its body, clear of its walls:
+    a square block 20 mm wide slides left at 1 m/s past the spot (x = 0) from t = 10 ms to 30 ms.
+    At 15 ms, when the seed is due, the spot is 5 mm inside the block's left side and 10 mm from
+    its top and bottom, farther than a bounding radius from every wall, so only the outline's
+    inside tells it is taken. The seed waits as for a wall: born after the right side has passed
+    by a bounding radius, untouched (it was born inside the block and shot out before)."""
+    from solver.engine import BIRTH_RETRY_STEPS
+    from solver.model import MOTION_TRANSLATE
+    from solver.shapes import bounding_radius
+
+    y = 0.05
+    x0, x1, h = 0.01, 0.03, 0.01
+    block = [(WALL_SEGMENT, x0, y - h, x1, y - h), (WALL_SEGMENT, x1, y - h, x1, y + h),
+             (WALL_SEGMENT, x1, y + h, x0, y + h), (WALL_SEGMENT, x0, y + h, x0, y - h)]
+    parts = [dict(motion=0), dict(motion=MOTION_TRANSLATE, t=[0.0], vel=[[-1.0, 0.0]])]
+    m = make_model([[0.0, y]], shape=shape, t_birth=[0.015], walls=block, wall_part=[1] * 4,
+                   parts=parts, gravity=(0.0, 0.0), duration=0.04, output_interval=0.0005)
+    rb = R if shape is None else float(bounding_radius(np.asarray(shape))[0])
+    assert rb + 0.1 * rb < 0.005  # the spot is clear of the walls at 15 ms
+    frames = []
+    res = simulate(m, on_frame=frames.append)
+    assert res.status == "finished" and res.counters["born"] == 1, res.message
+    born = min(f.t for f in frames if f.alive[0])
+    clear = 0.03 + rb  # [s]: the block's right side a bounding radius left of the spot
+    retry = BIRTH_RETRY_STEPS * m.dt
+    assert clear - 1e-9 < born <= clear + retry + m.output_interval + 1e-9, born
+    assert all(np.hypot(*(f.pos[0] - [0.0, y])) < 1e-12 for f in frames if f.alive[0])
+
+
+def test_loop_walls_keeps_closed_outlines_only():
+    """The walls the birth test counts as outlines: a square with a stick from one corner and a
+    loose segment beside it keep the square's four sides; a full circle stays, a half one goes;
+    walls of a part not asked about are left out."""
+    from solver.engine import _loop_walls
+    from solver.walls import wall_joints
+
+    sq = [(0, 0, 1, 0), (1, 0, 1, 1), (1, 1, 0, 1), (0, 1, 0, 0)]
+    rows = [(WALL_SEGMENT, *q) for q in sq]
+    rows += [(WALL_SEGMENT, 1, 1, 2, 2), (WALL_SEGMENT, 2, 2, 3, 2), (WALL_SEGMENT, 5, 0, 6, 0)]
+    rows += [(WALL_ARC, 8, 0, 1, 0, 2 * math.pi), (WALL_ARC, 8, 5, 1, 0, math.pi)]
+    kind = np.array([r[0] for r in rows], dtype=np.int64)
+    params = np.zeros((len(rows), 8))
+    for k, r in enumerate(rows):
+        params[k, :len(r) - 1] = r[1:]
+    joint, _, _ = wall_joints(kind, params)
+    got = _loop_walls(kind, params, joint, np.ones(len(rows), dtype=bool))
+    assert got.tolist() == [True] * 4 + [False] * 3 + [True, False]
+    among = np.array([False] + [True] * 8)
+    assert not _loop_walls(kind, params, joint, among)[:4].any()  # one side alone is no loop
+
+
+def test_birth_inside_a_turning_drum_is_not_delayed():
+    """The chamber of a drum is inside its closed outline from the start: a turning drum (a full
+    circle, and a polygon of eight sides) does not sweep over it, so a seed due there at 5 ms is
+    born at 5 ms, while a closed part it is not inside of leaves it alone too."""
+    from solver.model import MOTION_ROTATE
+
+    r = 0.03
+    octagon = [(WALL_SEGMENT, r * math.cos(k * math.pi / 4), r * math.sin(k * math.pi / 4),
+                r * math.cos((k + 1) * math.pi / 4), r * math.sin((k + 1) * math.pi / 4))
+               for k in range(8)]
+    for walls in ([(WALL_ARC, 0.0, 0.0, r, 0.0, 2 * math.pi)], octagon):
+        parts = [dict(motion=0), dict(motion=MOTION_ROTATE, center=(0, 0), t=[0.0], omega=[20.0])]
+        m = make_model([[0.0, -0.02], [0.01, 0.0]], t_birth=[0.0, 0.005], walls=walls,
+                       wall_part=[1] * len(walls), parts=parts, duration=0.01,
+                       output_interval=0.0005)
+        frames = []
+        res = simulate(m, on_frame=frames.append)
+        assert res.status == "finished" and res.counters["born"] == 2, res.message
+        born = min(f.t for f in frames if f.alive[1])  # the first frame after its birth
+        assert 0.005 - 1e-9 < born <= 0.005 + m.output_interval + 1e-9, born  # retry: 6 ms
+
+
 def test_sensor_event_time_in_free_fall():
     h = 0.1
     m = make_model([[0.0, h]], sensors=[(-0.01, 0.0, 0.01, 0.0)], sensor_remove=[False],
