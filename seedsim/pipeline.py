@@ -349,6 +349,11 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
             raise PipelineError(
                 f"{run_dir}: the scene or its drawing changed since the run started "
                 f"({scene_path}); resume needs the same model")
+        if meta.get("status") == "failed" and meta.get("failed_in") == "engine":
+            raise PipelineError(
+                f"{run_dir}: the run failed at t = {float(meta.get('t_end') or 0.0):.6g} s "
+                f"({meta.get('message')}); the engine is deterministic, so the same model fails "
+                f"the same way again: change the scene and start a new run")
         rd = open_run(run_dir)
         resume_state = rd.checkpoint()
         if resume_state is None:
@@ -464,6 +469,8 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
         extra["warnings"] = earlier + [unborn]  # a resumed run's count replaces its last one
         if not quiet:
             print(f"seedsim: warning: {unborn}", file=sys.stderr)
+    if status == "failed":  # a watchdog's stop, not an error around it: `resume` refuses it
+        extra["failed_in"] = "engine"
     writer.finish(status, message, steps=int(result.steps), t_end=float(result.t_end),
                   counters=dict(result.counters), timings=timings, wall_s=wall, jams=jams, **extra)
     outcome = RunOutcome(status=status, message=message, run_dir=run_dir, steps=int(result.steps),

@@ -32,7 +32,9 @@ against the base scene and the variant's model is compiled (`check_variants`): a
 naming the file and the variant, and nothing runs. A failed variant is reported and does not stop
 the others. A variant whose run directory says `finished` is not rerun as long as its model is the
 one the sweep would run now (the fingerprint that `run_scene(resume=...)` checks,
-`pipeline.model_fingerprints`), and an interrupted one is resumed on the same condition; a run of
+`pipeline.model_fingerprints`), one the engine stopped as `failed` is reported again without
+running it (the engine is deterministic: the same model fails the same way), and an interrupted
+one is resumed on the same condition; a run of
 another model (the base scene, the variant's settings or its drawing changed since) is replaced by
 a new run from the start, and its result says why. A kept run whose report settings changed
 (`[report]`: forward speed, cells, standard, ...; not part of the model) gets them in its run.json
@@ -408,10 +410,11 @@ def run_variant(base: str, variant: Variant, run_dir: str, max_steps=None, repor
 def _run_variant(base: str, variant: Variant, run_dir: str, max_steps=None, report=True) -> VariantResult:
     """Run one variant in this process. Never raises: a failure is a result.
 
-    A run directory that says ``finished`` is kept (not rerun) and an ``interrupted`` one with a
-    checkpoint is resumed, both only while their model is the one this variant compiles to now
-    (`_model_changed`); otherwise, and for any other status, the variant runs from the start into a
-    fresh run directory."""
+    A run directory that says ``finished`` is kept (not rerun), one the engine stopped as
+    ``failed`` is reported again (the same model fails the same way) and an ``interrupted`` one
+    with a checkpoint is resumed, all only while their model is the one this variant compiles to
+    now (`_model_changed`); otherwise, and for any other status, the variant runs from the start
+    into a fresh run directory."""
     import time
 
     t0 = time.perf_counter()
@@ -449,6 +452,13 @@ def _run_variant(base: str, variant: Variant, run_dir: str, max_steps=None, repo
                         note += "; report written"
                     return VariantResult(variant.name, "finished", note, str(run_path),
                                          time.perf_counter() - t0 if told else 0.0)
+                why = f"{changed}; rerun"
+            elif status == "failed" and meta.get("failed_in") == "engine":
+                changed, _ = _model_changed(base, overrides, meta, "ran")
+                if changed is None:  # deterministic: the same model fails the same way again
+                    return VariantResult(variant.name, "failed", f"failed earlier with this same "
+                                         f"model; not rerun: {meta.get('message')}", str(run_path),
+                                         0.0)
                 why = f"{changed}; rerun"
             elif status == "interrupted" and (run_path / "checkpoint.npz").exists():
                 changed, _ = _model_changed(base, overrides, meta, "started")

@@ -302,6 +302,19 @@ def test_sweep_local_processes_skip_finished_and_report_failures(tmp_path):
     r = seedsim("sweep", sw, "-o", out, "-j", 2, "--no-report")
     results = {v["name"]: v for v in json.loads((out / "sweep_results.json").read_text())}
     assert all("not rerun" in results[k]["message"] for k in good)
+    # nor is the failed one: the engine is deterministic, the same model fails the same way
+    bad = results["bad"]
+    assert bad["status"] == "failed" and r.returncode == 1
+    assert bad["message"].startswith("failed earlier with this same model; not rerun: seed ")
+    assert "deeper than 20%" in bad["message"]
+    # and its run directory is not resumed either: one line, exit 2, the run left as it was
+    run_json = Path(bad["run_dir"]) / "run.json"
+    before = run_json.read_text()
+    r = seedsim("run", "--resume", bad["run_dir"])
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert "the run failed at t = " in r.stderr and "deeper than 20%" in r.stderr
+    assert "the same model fails the same way again" in r.stderr
+    assert run_json.read_text() == before
 
 
 def test_sweep_on_a_dask_cluster(tmp_path):
