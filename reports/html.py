@@ -22,7 +22,7 @@ import numpy as np
 from reports import ReportError
 from reports.animate import DEFAULT_FPS, DEFAULT_SIZE, write_animations
 from reports.plots import PLOT_FILES, write_plots
-from reports.run_io import open_run
+from reports.run_io import jam_summary, open_run
 from reports.stats import STATS_JSON, write_stats
 
 __all__ = ["write_report", "page", "data_uri", "stats_table", "CSS", "REPORT_HTML"]
@@ -353,10 +353,12 @@ def write_report(
             f'<td class="num">{fmt(1e3 * j.get("y", float("nan")), 2)}</td>'
             f'<td>{esc(j.get("message", ""))}</td></tr>' for j in jams)
         parts.append(_section(
-            "jams", f"Jammed seeds ({len(jams)})",
-            '<p class="note">Seeds squeezed between parts deeper than the watchdog allows, taken out '
-            'of the run (on_jam = "remove"): in a real meter these are crushed or cut, and the '
-            'place shows where the drawing pinches them.</p>'
+            "jams", f"Jammed seeds ({len(jams)}: {esc(jam_summary(jams))})",
+            '<p class="note">Seeds pressed deeper than the watchdog allows (20 % of their smaller '
+            'semi-axis), taken out of the run (on_jam = "remove"): in a real meter these are '
+            'crushed or cut. Between two parts, the place shows where the drawing pinches them; '
+            'against one moving part, a cell edge or the rim drove them into the seed mass (a '
+            'sharp edge, or a hopper throat that packs the seeds).</p>'
             f"<table><tr><th>seed</th><th>t [s]</th><th>x [mm]</th><th>y [mm]</th><th>what</th></tr>"
             f"{rows}</table>"))
     parts.append(_section("counters", "Run counters", _counters(run)))

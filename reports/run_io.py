@@ -175,6 +175,28 @@ def stopped_early(meta: dict) -> bool:
         return False
 
 
+#: what held a jammed seed (run.json ``jams[].kind``, `solver.engine.JAM_PINCH` ...), in order
+JAM_KINDS = ("between parts", "against one part", "between seeds")
+
+
+def jam_counts(jams) -> dict:
+    """{kind: count} over `JAM_KINDS` of run.json's ``jams`` (a list of dicts); a run written
+    before jams had a ``kind`` is judged by the parts each touched (two, one, none)."""
+    out = dict.fromkeys(JAM_KINDS, 0)
+    for j in jams or ():
+        kind = j.get("kind") if isinstance(j, dict) else None
+        if kind not in out:
+            parts = j.get("parts") if isinstance(j, dict) else None
+            kind = JAM_KINDS[2 - min(2, len(parts or ()))]
+        out[kind] += 1
+    return out
+
+
+def jam_summary(jams) -> str:
+    """"3 between parts, 1 against one part" over the kinds that occur (run.json ``jams``)."""
+    return ", ".join(f"{n} {k}" for k, n in jam_counts(jams).items() if n)
+
+
 def write_json_atomic(path: Path | str, data: dict) -> None:
     """Write `data` as JSON to `path` atomically (`atomic_text`, synced to disk).
 

@@ -525,7 +525,7 @@ def write_stats(run_dir, *, standard: str | None = None, sensor=None) -> dict:
     Returns:
         the statistics dict (see `compute_stats`), with a `run` block (path, status).
     """
-    from reports.run_io import open_run, write_json_atomic
+    from reports.run_io import jam_counts, jam_summary, open_run, write_json_atomic
 
     run = open_run(run_dir)
     cfg = report_settings(run)
@@ -547,10 +547,11 @@ def write_stats(run_dir, *, standard: str | None = None, sensor=None) -> dict:
     jams = run.meta.get("jams") or []
     born = (run.meta.get("counters") or {}).get("born")
     stats["jammed"] = {"count": len(jams),
-                       "percent_of_fed": (100.0 * len(jams) / born) if born else None}
+                       "percent_of_fed": (100.0 * len(jams) / born) if born else None,
+                       "by_kind": jam_counts(jams)}
     if jams:
         stats.setdefault("notes", []).append(
-            f"{len(jams)} seed(s) jammed between parts and were taken out (on_jam = \"remove\"; "
-            f"a real meter crushes or cuts them): see the jammed seeds in the report.")
+            f"{len(jams)} seed(s) jammed and were taken out ({jam_summary(jams)}; on_jam = "
+            f"\"remove\"; a real meter crushes or cuts them): see the jammed seeds in the report.")
     write_json_atomic(Path(run.path) / STATS_JSON, stats)
     return stats

@@ -501,8 +501,10 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
     if summary and not quiet:
         print(summary)
     if jams and not quiet:
-        print(f"{len(jams)} seed(s) jammed and taken out (run.json \"jams\"); first: "
-              f"{jams[0]['message']}")
+        from reports.run_io import jam_summary
+
+        print(f"{len(jams)} seed(s) jammed and taken out ({jam_summary(jams)}; run.json "
+              f"\"jams\"); first: {jams[0]['message']}")
     left = int(outcome.counters.get("left_domain", 0))
     if left and not quiet:  # a closed meter loses none: a gap in the walls, or seeds flung out
         print(f"{left} of {int(outcome.counters.get('born', 0))} seed(s) left the domain without "

@@ -28,10 +28,11 @@ the time and the likely cause; the last good frame has already been emitted):
   the moving parts, floored at sum m |g| r_bound), checked at every chunk end.
 
 Jams (`Model.on_jam == "remove"`): a deep overlap or a tunnelling seed is then a seed caught
-between a moving part and the casing, as real meters crush or cut one. The kernel finishes that
-step (sensors and domain included) and returns; the driver takes the seed named by the watchdog
-out (status STATUS_JAMMED, compacted out like a sensor removal), logs it in `Result.jams` with
-the watchdog's message, clears the failure and goes on. Only the first jam of a step is taken
+between a moving part and the casing, or driven by a moving part into the seed mass, as real
+meters crush or cut one. The kernel finishes that step (sensors and domain included) and
+returns; the driver takes the seed named by the watchdog out (status STATUS_JAMMED, compacted
+out like a sensor removal), logs it in `Result.jams` with the watchdog's message and what held
+it (`JAM_PINCH`, `JAM_PRESSED`, `JAM_SEEDS`), clears the failure and goes on. Only the first jam of a step is taken
 (another one is seen at the next step). More than `JAM_LIMIT` of the seeds born (and more than
 `JAM_MIN`) jammed fails the run: that many points to a wrong stiffness or time step.
 
@@ -90,6 +91,9 @@ MAX_CHUNK_STEPS = 5000
 JAM_LIMIT = 0.1             # on_jam = "remove": fail when more than this fraction of the seeds born
 JAM_MIN = 5                 # ... and more than this many seeds have jammed
 JAM_COLS = 11               # columns of a jam-log row (`_jam_dict`); checkpoints before session 17 have 9
+#: what held a jammed seed (`Result.jams` "kind"): two parts touched it; one part touched it (other
+#: seeds pressed it there: a cell edge driving a seed into the seed mass, say); no part did
+JAM_PINCH, JAM_PRESSED, JAM_SEEDS = "between parts", "against one part", "between seeds"
 
 FAIL_NAN = 1
 FAIL_DEEP_PAIR = 2
@@ -1195,10 +1199,18 @@ def _jam_dict(row, model) -> dict:
     touched = [names[int(p)] if int(p) < len(names) else f"part {int(p)}" for p in (p0, p1) if p >= 0]
     msg = f"seed {int(seed)} jammed at t = {t:.6g} s at ({x * 1e3:.2f}, {y * 1e3:.2f}) mm: {what}"
     if len(touched) == 2:
+        kind = JAM_PINCH
         msg += (f", caught between {_part_label(model, int(p0), int(w0))} and "
                 f"{_part_label(model, int(p1), int(w1))}")
+    elif len(touched) == 1:
+        kind = JAM_PRESSED
+        msg += (f", pressed against {_part_label(model, int(p0), int(w0))} by other seeds (no "
+                f"second part touched it)")
+    else:
+        kind = JAM_SEEDS
+        msg += ", squeezed between seeds (no part touched it)"
     return {"seed": int(seed), "t": float(t), "x": float(x), "y": float(y), "cause": cause,
-            "wall": w, "other": int(other), "parts": touched, "message": msg}
+            "wall": w, "other": int(other), "parts": touched, "kind": kind, "message": msg}
 
 
 def _public(counters, status) -> dict:

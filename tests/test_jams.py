@@ -76,6 +76,31 @@ def test_a_seed_pressed_against_a_moving_part_alone_is_named_as_a_likely_jam():
     assert 'on_jam = "remove"' in result.message
 
 
+def test_a_jam_against_one_part_is_told_apart_from_a_pinch():
+    """The same two discs with on_jam = "remove": the jam is seed 0 driven by the piston into seed
+    1, which the casing holds. No second part touched seed 0, so the log says it was pressed
+    against the piston by other seeds, not caught in a gap of the drawing; the counts by kind
+    (`reports.run_io.jam_counts`) say so too, and judge a run logged before the kinds by the
+    parts each jam touched."""
+    from reports.run_io import jam_counts, jam_summary
+    from solver.engine import JAM_PRESSED
+
+    model = _piston([0.0], free=(2.0 * R, 0.0))
+    params = model.wall_params.copy()
+    params[0, [0, 2]] = 3.0 * R
+    result, _ = _run(_with(model, wall_params=params))
+    assert result.status == "finished", result.message
+    jam = result.jams[0]
+    assert jam["cause"] == "seed" and jam["parts"] == ["piston"] and jam["kind"] == JAM_PRESSED
+    assert jam["message"].endswith(
+        "pressed into seed 1 deeper than 20% of the smaller semi-axis, pressed against 'piston' "
+        "by other seeds (no second part touched it)"), jam["message"]
+    pinch, _ = _run(_piston([0.0]))
+    logged = [*result.jams, *pinch.jams, {"parts": ["a", "b"]}, {"parts": []}, {"parts": ["a"]}]
+    assert jam_counts(logged) == {"between parts": 2, "against one part": 2, "between seeds": 1}
+    assert jam_summary(result.jams) == "1 against one part"
+
+
 def test_remove_takes_the_jammed_seed_out_logs_it_and_finishes():
     result, frames = _run(_piston([0.0]))
     assert result.status == "finished", result.message
@@ -84,7 +109,7 @@ def test_remove_takes_the_jammed_seed_out_logs_it_and_finishes():
     jam = result.jams[0]
     assert jam["seed"] == 0 and jam["cause"] == "wall" and jam["wall"] == 0 and jam["other"] == -1
     assert "seed 0 jammed" in jam["message"] and "part 'casing' (wall 0)" in jam["message"]
-    assert jam["parts"] == ["casing", "piston"]
+    assert jam["parts"] == ["casing", "piston"] and jam["kind"] == "between parts"
     assert jam["message"].endswith("caught between 'casing' and 'piston'")
     # the two equal walls share the squeeze: each overlap reaches 20 % of R (0.6 mm) when the piston
     # has moved 1.2 mm, at 12 ms, with the disc's centre moved half of that

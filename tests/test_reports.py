@@ -165,7 +165,7 @@ def test_report_lists_jammed_seeds(tmp_path):
            "message": "seed 7 jammed at t = 0.5 s at (10.00, 20.00) mm: caught between 'wheel' and 'housing'"}
     run = _event_run(tmp_path / "run", [1, 1, 1, 1], jams=[jam])
     html = write_report(run, formats=[], size=(160, 120)).read_text(encoding="utf-8")
-    assert 'id="jams"' in html and "Jammed seeds (1)" in html
+    assert 'id="jams"' in html and "Jammed seeds (1: 1 between parts)" in html
     assert "caught between &#x27;wheel&#x27; and &#x27;housing&#x27;" in html or "caught between 'wheel'" in html
     stats = json.loads((tmp_path / "run" / "stats.json").read_text())
     assert stats["jammed"]["count"] == 1
