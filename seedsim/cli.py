@@ -178,7 +178,7 @@ def run(
     scene: Optional[Path] = typer.Argument(None, help="Scene file (TOML)."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Run directory to create."),
     duration: Optional[float] = typer.Option(None, "--duration", help="Simulated time, seconds."),
-    max_steps: Optional[int] = typer.Option(None, "--max-steps", min=1, help="Stop after N steps."),
+    max_steps: Optional[int] = typer.Option(None, "--max-steps", min=1, help="Stop after N steps (with --resume, N more)."),
     no_report: bool = typer.Option(False, "--no-report", help="Do not build the report."),
     no_output: bool = typer.Option(False, "--no-output",
                                    help="Run in a temporary directory and discard it (smoke tests)."),

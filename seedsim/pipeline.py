@@ -228,6 +228,7 @@ def _writer_meta(scene, info, model, scene_path: Path | None, overrides: dict) -
     return {
         "status": "running",
         "scene_file": str(Path(scene_path).resolve()) if scene_path else None,
+        "scene_label": scene.label,  # as the scene's warnings name it
         "overrides": overrides,
         "scene": info["scene_dict"],
         "versions": _versions(),
@@ -463,12 +464,15 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
                 timings[key] = float(before[key]) + float(timings[key])
         wall += float(meta.get("wall_s") or 0.0)
         extra["segments"] = int(meta.get("segments") or 1) + 1
-    unborn = _unborn_warning(scene.label, model, info, result)
-    if unborn is not None:  # the report shows run.json's warnings too
-        earlier = [w for w in writer.meta.get("warnings") or [] if "were not born:" not in w]
-        extra["warnings"] = earlier + [unborn]  # a resumed run's count replaces its last one
-        if not quiet:
-            print(f"seedsim: warning: {unborn}", file=sys.stderr)
+    # the label the run started with: a resume compiles the scene by its absolute path
+    unborn = _unborn_warning(writer.meta.get("scene_label") or scene.label, model, info, result)
+    earlier = [w for w in writer.meta.get("warnings") or [] if "were not born:" not in w]
+    if unborn is not None or len(earlier) < len(writer.meta.get("warnings") or []):
+        # the report shows run.json's warnings too: a resumed run's count replaces its last one,
+        # and a shortfall made good since is no longer told
+        extra["warnings"] = earlier + ([unborn] if unborn is not None else [])
+    if unborn is not None and not quiet:
+        print(f"seedsim: warning: {unborn}", file=sys.stderr)
     if status == "failed":  # a watchdog's stop, not an error around it: `resume` refuses it
         extra["failed_in"] = "engine"
     writer.finish(status, message, steps=int(result.steps), t_end=float(result.t_end),
@@ -493,9 +497,11 @@ def run_scene(scene_path, *, out=None, overrides=None, max_steps=None, report=Tr
         shutil.rmtree(tmp_root, ignore_errors=True)
         outcome.run_dir = None
     elif not quiet:
-        print(f"run directory: {run_dir}  ({status} at t = {result.t_end:.4g} s; {result.steps} "
+        early = status == "finished" and result.t_end < model.duration - 0.5 * model.dt
+        shown = "stopped by --max-steps" if early else status  # run.json keeps "finished"
+        print(f"run directory: {run_dir}  ({shown} at t = {result.t_end:.4g} s; {result.steps} "
               f"steps in {wall:.1f} s)")
-        if status == "finished" and result.t_end < model.duration - 0.5 * model.dt:
+        if early:
             print(f"stopped at t = {result.t_end:.4g} s of {model.duration:g} s (--max-steps); "
                   f"continue with: seedsim run --resume {run_dir}")
     if summary and not quiet:

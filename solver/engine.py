@@ -1143,7 +1143,9 @@ def simulate(model: Model, *, on_frame=None, on_events=None, max_steps=None, sto
             emit(live, lists, final=(step == end_step))
             last_emitted = step
     if result_status == "finished" and step < setup.n_total:
-        message = f"stopped after max_steps = {int(max_steps)} steps at t = {step * setup.dt:.6g} s"
+        more = f" more ({step} in all)" if resume is not None else ""  # counted from the resume
+        message = (f"stopped after max_steps = {int(max_steps)} steps{more} at "
+                   f"t = {step * setup.dt:.6g} s")
     if result_status == "interrupted" and last_emitted != step:
         emit(live, lists, final=True)
     loop_s = time.perf_counter() - t_loop

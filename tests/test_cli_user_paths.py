@@ -409,6 +409,7 @@ def test_a_run_stopped_by_max_steps_resumes_to_the_full_run(tmp_path):
     assert r.returncode == 0, r.stderr
     assert json.loads((cut / "run.json").read_text())["steps"] == 50
     assert f"(--max-steps); continue with: seedsim run --resume {cut}" in r.stdout, r.stdout
+    assert f"run directory: {cut}  (stopped by --max-steps at t = " in r.stdout, r.stdout
     r = seedsim("run", "--resume", cut, "-q", "--no-report")
     assert r.returncode == 0, r.stderr
     meta, full = (json.loads((d / "run.json").read_text()) for d in (cut, ref))
@@ -450,6 +451,27 @@ def test_seeds_a_feed_could_not_place_are_named_after_the_run(tmp_path):
     said = [ln for ln in r.stderr.splitlines() if "were not born" in ln]
     assert len(said) == 1 and f": {8 - born} of the 8 seeds due by t = 0.01 s were not born" in said[0], r.stderr
     assert said[0].removeprefix("seedsim: warning: ") in meta["warnings"]
+
+
+def test_a_shortfall_made_good_after_a_resume_is_no_longer_warned_about(tmp_path):
+    """A run stopped by --max-steps while its rate feed still waited for places warned that seeds
+    were not born; resumed to the end, where all of them were, run.json kept the old warning (and
+    so did the report). The resumed run's warnings are now those of the uninterrupted run."""
+    out = tmp_path / "few"
+    scene = tiny_scene(tmp_path, count=8, duration=0.1)
+    sets = ("--set", "feeds.0.rate=5000", "--set", "feeds.0.region=[-0.012,0.19,0.012,0.22]")
+    r = seedsim("run", scene, "-o", out, "--no-report", *sets, "--max-steps", 300)
+    meta = json.loads((out / "run.json").read_text())
+    assert r.returncode == 0 and meta["counters"]["born"] < 8, r.stderr
+    assert [w for w in meta["warnings"] if "were not born" in w], meta["warnings"]
+    r = seedsim("run", "--resume", out, "--no-report")
+    meta = json.loads((out / "run.json").read_text())
+    assert r.returncode == 0 and meta["counters"]["born"] == 8, r.stderr
+    assert "were not born" not in r.stderr
+    assert not [w for w in meta["warnings"] if "were not born" in w], meta["warnings"]
+    whole = tmp_path / "whole"
+    assert seedsim("run", scene, "-o", whole, "--no-report", *sets).returncode == 0
+    assert json.loads((whole / "run.json").read_text())["warnings"] == meta["warnings"]
 
 
 def test_run_and_report_print_the_seeding_figures(tmp_path):

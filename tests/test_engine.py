@@ -75,6 +75,19 @@ def test_resuming_one_state_twice_repeats_the_same_run():
             assert np.array_equal(state[k], v), k
 
 
+def test_max_steps_on_a_resume_counts_from_the_resume_and_says_so():
+    """`max_steps` is this call's: a resume with max_steps = k takes k more steps, and its message
+    gives the total as the step counter does (it read as if k steps were all)."""
+    m = _pile(duration=0.03, output_interval=0.005)
+    k = int(round(0.01 / m.dt))
+    frames = []
+    first = simulate(m, on_frame=frames.append, max_steps=k)
+    assert first.message == f"stopped after max_steps = {k} steps at t = 0.01 s"
+    more = simulate(m, resume=frames[-1].state, max_steps=k)
+    assert more.steps == 2 * k and more.t_end == pytest.approx(0.02)
+    assert more.message == f"stopped after max_steps = {k} steps more ({2 * k} in all) at t = 0.02 s"
+
+
 def test_two_threads_give_the_same_result_as_one():
     res = {}
     for th in (1, 2):
