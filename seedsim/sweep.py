@@ -38,7 +38,10 @@ one is resumed on the same condition; a run of
 another model (the base scene, the variant's settings or its drawing changed since) is replaced by
 a new run from the start, and its result says why. A kept run whose report settings changed
 (`[report]`: forward speed, cells, standard, ...; not part of the model) gets them in its run.json
-and its report written again, without running it again. One comparison report closes the sweep.
+and its report written again, without running it again. Variants that differ only in `[report]`
+settings (a grid over the forward speed, say) have one model: the first of them runs, and the
+others get a copy of its finished run, reported with their own settings (`share_variant`). One
+comparison report closes the sweep.
 Ctrl-C, or SIGTERM to the sweep's process, stops it: no queued variant starts, the running ones
 stop "interrupted", and sweep_results.json keeps what is known (the same command resumes them).
 """
@@ -51,12 +54,12 @@ import os
 import re
 import sys
 import tomllib
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 
 __all__ = ["SweepError", "Variant", "VariantResult", "SweepSummary", "load_sweep", "check_variants",
-           "run_sweep", "run_variant", "replicate_group"]
+           "run_sweep", "run_variant", "share_variant", "replicate_group"]
 
 _SWEEP_KEYS = {"base", "name", "grid", "workers", "seeds"}
 #: how long [s] a sweep waits for the Dask scheduler it is given to answer
@@ -395,6 +398,68 @@ def _worker_stopped() -> bool:
     return _LOCAL_WORKER["stopped"]
 
 
+def _variant_overrides(variant: Variant, run_path: Path) -> dict:
+    """The variant's scene overrides, with ``drawing.file`` set to its generated drawing (written
+    now) if it has a generator."""
+    overrides = dict(variant.overrides)
+    if variant.generator:
+        # beside the runs, not as <run>.drawing: a glob over the runs (`*.seed*`) must not catch
+        # the drawings
+        dxf = _generate_drawing(variant, run_path.parent / "drawings" / run_path.name)
+        overrides["drawing.file"] = str(dxf.resolve())
+    return overrides
+
+
+def _model_key(variant: Variant) -> str:
+    """Variants with one key compile to one model: they differ at most in `[report]` settings,
+    which are not in the model (`pipeline.report_settings`)."""
+    kept = {k: x for k, x in variant.overrides.items() if k != "report" and not k.startswith("report.")}
+    return json.dumps([kept, variant.generator, variant.generator_params], sort_keys=True, default=str)
+
+
+def share_variant(base: str, variant: Variant, run_dir: str, leader: str, leader_dir: str,
+                  max_steps=None, report=True) -> VariantResult:
+    """A variant with the model of `leader` (`_model_key`), whose run in `leader_dir` finished: its
+    own finished run of that model is kept as `_run_variant` keeps one; otherwise the leader's run
+    directory is copied to `run_dir` (replacing what is there: an older run of this variant) and
+    reported with this variant's `[report]` settings (`_rereport`), with no simulation. Never
+    raises: a failure is a result."""
+    import shutil
+    import time
+
+    from reports.run_io import stopped_early, write_json_atomic
+
+    t0 = time.perf_counter()
+    run_path = Path(run_dir)
+    if _LOCAL_WORKER["stopped"]:
+        return VariantResult(variant.name, "not run", "the sweep was interrupted before it started",
+                             run_dir, 0.0)
+    try:
+        meta = json.loads((run_path / "run.json").read_text()) if (run_path / "run.json").is_file() else {}
+        own = meta.get("status") == "finished" and not stopped_early(meta)
+        if own:
+            own = _model_changed(base, _variant_overrides(variant, run_path), meta, "ran")[0] is None
+        if not own:
+            if run_path.exists():
+                shutil.rmtree(run_path)
+            shutil.copytree(leader_dir, run_path)
+            meta = json.loads((run_path / "run.json").read_text())
+            meta["overrides"] = dict(variant.overrides)  # the report's scene is set by _rereport
+            meta["copied_from"] = leader
+            write_json_atomic(run_path / "run.json", meta)
+    except Exception as exc:  # noqa: BLE001 - a failed variant must not stop the sweep
+        return VariantResult(variant.name, "failed", f"copying the run of {leader!r}: "
+                             f"{type(exc).__name__}: {exc}", run_dir, time.perf_counter() - t0)
+    result = _run_variant(base, variant, run_dir, max_steps, report)
+    if not own and result.status == "finished":
+        rest = result.message.removeprefix("already finished; not rerun").lstrip("; ")
+        result.message = "; ".join(m for m in (
+            f"the run of {leader!r} copied, not simulated again (the same model: the variants "
+            f"differ only in [report] settings)", rest) if m)
+        result.wall_s = time.perf_counter() - t0
+    return result
+
+
 def run_variant(base: str, variant: Variant, run_dir: str, max_steps=None, report=True) -> VariantResult:
     """`_run_variant` in a sweep's worker: once one of its variants was interrupted (Ctrl-C), the
     variants still queued for a local worker come back "not run" without starting."""
@@ -423,12 +488,7 @@ def _run_variant(base: str, variant: Variant, run_dir: str, max_steps=None, repo
         from reports.run_io import stopped_early
         from seedsim import pipeline
 
-        overrides = dict(variant.overrides)
-        if variant.generator:
-            # beside the runs, not as <run>.drawing: a glob over the runs (`*.seed*`) must not
-            # catch the drawings
-            dxf = _generate_drawing(variant, run_path.parent / "drawings" / run_path.name)
-            overrides["drawing.file"] = str(dxf.resolve())
+        overrides = _variant_overrides(variant, run_path)
         why = ""
         status_file = run_path / "run.json"
         if status_file.exists():
@@ -620,20 +680,46 @@ def run_sweep(sweep_file, *, out=None, workers=None, scheduler=None, max_steps=N
         raise
     jobs = [(v, str((sweep_dir / v.name).resolve())) for v in variants]
     results: list[VariantResult] = []
+    # variants of one model (they differ only in [report]): the first runs, the others follow it
+    leaders, followers = {}, {}
+    for v, d in jobs:
+        lead = leaders.setdefault(_model_key(v), v)
+        if lead is not v:
+            followers.setdefault(lead.name, []).append((v, d))
+    first = [(v, d) for v, d in jobs if leaders[_model_key(v)] is v]
 
     def note(r: VariantResult) -> None:
         results.append(r)
         if not quiet:
             print(f"[{len(results)}/{len(jobs)}] {r.name}: {r.status} {r.message}", flush=True)
 
+    def follow(r: VariantResult) -> list:
+        """The jobs (fn, variant, run dir, args) of the followers of a leader's result `r`; the
+        followers of a leader that did not finish are noted as not run."""
+        out = []
+        for v, d in followers.get(r.name, ()):
+            if r.status == "finished":
+                out.append((share_variant, v, d, (r.name, r.run_dir)))
+            else:
+                note(VariantResult(v.name, "failed" if r.status == "failed" else "not run",
+                                   f"not run: the same model as {r.name!r} (they differ only in "
+                                   f"[report] settings), which {r.status}: {r.message}", d, 0.0))
+        return out
+
     if client is not None:
         from dask.distributed import as_completed as dask_completed
 
         with client:
-            futs = [client.submit(run_variant, str(base), v, d, max_steps, report, pure=False,
-                                  key=f"seedsim-{name}-{v.name}") for v, d in jobs]
-            for fut in dask_completed(futs):
-                note(fut.result())
+            def submit(fn, v, d, extra=()):
+                return client.submit(fn, str(base), v, d, *extra, max_steps, report, pure=False,
+                                     key=f"seedsim-{name}-{v.name}")
+
+            pending = dask_completed([submit(run_variant, v, d) for v, d in first])
+            for fut in pending:
+                r = fut.result()
+                note(r)
+                for fn, v, d, extra in follow(r):
+                    pending.add(submit(fn, v, d, extra))
     else:
         n = workers or file_workers or os.cpu_count() or 1
         n = max(1, min(n, len(jobs)))
@@ -641,13 +727,23 @@ def run_sweep(sweep_file, *, out=None, workers=None, scheduler=None, max_steps=N
 
         pool = ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"),
                                    initializer=_init_worker)
-        futs = []
+        submitted = []  # (variant, run dir, future)
         old_sigint = _sigint_raises()
         old_sigterm = _sigterm_stops()
+
+        def submit(fn, v, d, extra=()):
+            fut = pool.submit(fn, str(base), v, d, *extra, max_steps, report)
+            submitted.append((v, d, fut))
+            return fut
+
         try:
-            futs = [pool.submit(run_variant, str(base), v, d, max_steps, report) for v, d in jobs]
-            for fut in as_completed(futs):
-                note(fut.result())
+            pending = {submit(run_variant, v, d) for v, d in first}
+            while pending:
+                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    r = fut.result()
+                    note(r)
+                    pending |= {submit(fn, v, d, extra) for fn, v, d, extra in follow(r)}
         except KeyboardInterrupt:
             # Ctrl-C: no queued variant starts; the running ones stop as "interrupted" or finish,
             # and what is known is kept. The workers are told here: a terminal's Ctrl-C reaches
@@ -664,7 +760,7 @@ def run_sweep(sweep_file, *, out=None, workers=None, scheduler=None, max_steps=N
                 _signal_workers(pool)
                 pool.shutdown(wait=False, cancel_futures=True)
             done = {r.name for r in results}
-            for (v, d), fut in zip(jobs, futs):
+            for v, d, fut in submitted:
                 if v.name in done or not fut.done() or fut.cancelled():
                     continue
                 if fut.exception() is None:

@@ -145,6 +145,53 @@ def test_a_changed_report_setting_reports_a_kept_run_again_without_rerunning_it(
     assert cmp_after["rpm40"]["xr_m"] == cmp_before["rpm40"]["xr_m"]
 
 
+def test_variants_that_differ_only_in_report_settings_share_one_simulation(tmp_path):
+    """A grid over the forward speed alone simulated the same model once per speed. The first
+    variant of a model now runs and the others get a copy of its run, reported with their own
+    settings: the same trajectory bytes, spacings scaled by the speed, and the run's own record of
+    how long it took (copied, not a second simulation). A later sweep keeps all of them."""
+    tiny_scene(tmp_path)
+    sw = tmp_path / "speed.sweep.toml"
+    sw.write_text("""
+[sweep]
+base = "tiny.toml"
+
+[sweep.grid]
+"report.forward_speed_kmh" = [4.0, 8.0, 4.0001]
+
+[[variants]]
+name = "rpm40"
+set = { "parts.wheel.motion.rpm" = 40.0 }
+""")
+    out = tmp_path / "sw"
+    r = seedsim("sweep", sw, "-o", out, "-j", 2, "--no-report")
+    assert r.returncode == 0, r.stdout + r.stderr
+    res = results(out)
+    lead, copies = "forward_speed_kmh=4.0", ("forward_speed_kmh=8.0", "forward_speed_kmh=4.0001")
+    assert res[lead]["status"] == res["rpm40"]["status"] == "finished"
+    assert "copied" not in res[lead]["message"] + res["rpm40"]["message"]
+    for name in copies:
+        assert res[name]["status"] == "finished"
+        assert res[name]["message"].startswith(
+            f"the run of {lead!r} copied, not simulated again (the same model: the variants differ "
+            f"only in [report] settings); report settings changed (report.forward_speed_kmh: 4.0 "
+            f"-> "), res[name]["message"]
+        meta, first = run_json(out / name), run_json(out / lead)
+        assert meta["copied_from"] == lead and meta["model_sha256"] == first["model_sha256"]
+        assert meta["wall_s"] == first["wall_s"] and meta["steps"] == first["steps"]
+        assert meta["overrides"] == {"report.forward_speed_kmh": float(name.split("=")[1])}
+        assert meta["report"]["forward_speed_kmh"] == meta["scene"]["report"]["forward_speed_kmh"]
+        assert meta["report"]["forward_speed_kmh"] == float(name.split("=")[1])
+        assert ((out / name / "trajectory.h5").read_bytes()
+                == (out / lead / "trajectory.h5").read_bytes())
+    rows = {row["label"]: row for row in
+            json.loads((out / "comparison" / "comparison.json").read_text())["runs"]}
+    assert rows[copies[0]]["xr_m"] == pytest.approx(2.0 * rows[lead]["xr_m"], rel=1e-12)
+    r = seedsim("sweep", sw, "-o", out, "-j", 2, "--no-report")
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert all(v["message"] == "already finished; not rerun" for v in results(out).values())
+
+
 def test_a_run_cut_short_by_max_steps_is_rerun_by_a_full_sweep(tmp_path):
     """A smoke test of a sweep (--max-steps) leaves "finished" runs that stopped early; the full
     sweep after it must not take them for results."""
