@@ -30,9 +30,9 @@ from collections import defaultdict
 
 import numpy as np
 
-from cadbridge.primitives import Chain, Gap, Segment
+from cadbridge.primitives import Chain, Gap, Segment, curve_key
 
-__all__ = ["GAP_TOL", "NEAR_GAP_TOL", "CHORD_TOL", "build_chains", "chain_polygon"]
+__all__ = ["GAP_TOL", "NEAR_GAP_TOL", "CHORD_TOL", "build_chains", "chain_polygon", "drop_copies"]
 
 GAP_TOL = 1e-6
 NEAR_GAP_TOL = 5e-4
@@ -71,6 +71,22 @@ def _cluster(points: np.ndarray, tol: float) -> np.ndarray:
                             parent[ri] = rj
         grid[(gx, gy)].append(i)
     return np.array([find(i) for i in range(k)], dtype=np.int64)
+
+
+def drop_copies(primitives) -> tuple[list, list]:
+    """A layer's primitives without the copies of one drawn before (`curve_key`: the same curve
+    to 1 nm, either way round), and the copies as (copy, the one kept) pairs. A copy in place
+    (an edge drawn twice, an outline copied onto itself) would otherwise pair with its original
+    as a loop of two pieces that encloses nothing, and break the outline it belongs to."""
+    kept, copies, seen = [], [], {}
+    for p in primitives:
+        key = curve_key(p)
+        if key in seen:
+            copies.append((p, seen[key]))
+        else:
+            seen[key] = p
+            kept.append(p)
+    return kept, copies
 
 
 def build_chains(primitives, layer: str, gap_tol: float = GAP_TOL,

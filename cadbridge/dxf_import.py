@@ -44,7 +44,8 @@ from pathlib import Path
 
 import numpy as np
 
-from cadbridge.chains import CHORD_TOL, GAP_TOL, NEAR_GAP_TOL, build_chains, chain_polygon
+from cadbridge.chains import (CHORD_TOL, GAP_TOL, NEAR_GAP_TOL, build_chains, chain_polygon,
+                              drop_copies)
 from cadbridge.errors import CadError
 from cadbridge.primitives import (
     ANGLE_TOL,
@@ -172,7 +173,20 @@ def load(path, units: str | None = None, *, spline_tol: float | None = None,
                 layer.arcs.append(p)
             else:
                 layer.elliptic_arcs.append(p)
-        closed, open_chains, gaps = build_chains(prims, name, gap_tol, near_gap_tol)
+        unique, copies = drop_copies(prims)
+        told = {}  # (copy's handle, entity, original's handle, entity) -> pieces
+        for c, first in copies:
+            k = (c.source.handle, c.source.entity, first.source.handle, first.source.entity)
+            told[k] = told.get(k, 0) + 1
+        for (h, ent, h0, ent0), n in told.items():
+            what = (f"draws {n} piece{'s' if n > 1 else ''} of itself twice" if h == h0 else
+                    f"draws the same {ent} as handle {h0}" if ent == ent0 else
+                    f"draws the same curve as handle {h0} ({ent0})")
+            warnings.append(f"{spath}: layer {name}: handle {h} {what}"
+                            f"{f' ({n} pieces)' if n > 1 and h != h0 else ''}; the copy is left "
+                            f"out (of the layer's outlines, and of its walls: a wall drawn twice "
+                            f"would push seeds with twice its stiffness)")
+        closed, open_chains, gaps = build_chains(unique, name, gap_tol, near_gap_tol)
         for c in closed:
             poly, valid = chain_polygon(c, CHORD_TOL)
             if poly is None:  # encloses nothing: keep it as an open chain

@@ -41,6 +41,7 @@ __all__ = [
     "Arc",
     "EllipticArc",
     "Primitive",
+    "curve_key",
     "Chain",
     "Gap",
     "Layer",
@@ -395,6 +396,19 @@ class EllipticArc:
 
 
 Primitive = Union[Segment, Arc, EllipticArc]
+
+
+def curve_key(prim) -> tuple:
+    """A key equal for two primitives that are the same curve to 1 nm (a segment either way round;
+    an arc or elliptic arc with the same centre, axes and span), as a CAD copy in place makes."""
+    def q(*values):
+        return tuple(int(round(v * 1e9)) for v in values)
+
+    if isinstance(prim, Segment):
+        return ("S", *sorted([q(*prim.p0), q(*prim.p1)]))
+    if isinstance(prim, Arc):
+        return ("A", q(*prim.center, prim.radius, prim.start, prim.end))
+    return ("E", q(*prim.center, *prim.major, prim.ratio, prim.start, prim.end))
 
 
 def make_arc(center, radius: float, start: float, end: float, source: Source, full: bool = False):

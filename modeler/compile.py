@@ -32,6 +32,7 @@ import math
 
 import numpy as np
 
+from cadbridge.primitives import curve_key
 from modeler.checks import layer_primitives
 from modeler.errors import SceneError
 from modeler.feeds import place_feeds, region_polygon, wall_lines
@@ -313,9 +314,11 @@ def _walls(scene: Scene, mat_index: dict):
         seen = {}
         for lname in scene.part_layers[pname]:
             for prim in layer_primitives(scene.drawing.layers[lname]):
-                key = _wall_key(prim)
+                key = curve_key(prim)
                 if key in seen:  # drawn twice: two walls in one place push with twice the stiffness
                     first, first_layer = seen[key]
+                    if first_layer == lname:  # the drawing has said so (cadbridge.drop_copies)
+                        continue
                     pair = (pname, lname, prim.source.handle, prim.source.entity, first.source.handle,
                             first_layer, first.source.entity)
                     duplicates[pair] = duplicates.get(pair, 0) + 1
@@ -368,21 +371,6 @@ def _walls(scene: Scene, mat_index: dict):
            tuple(names))
     _check_joints(scene, out[0], out[1], out[2], layer)
     return out
-
-
-def _wall_key(prim) -> tuple:
-    """A key equal for two primitives that are the same wall to 1 nm (a segment either way round;
-    an arc or elliptic arc with the same centre, axes and span), as a CAD copy in place makes."""
-    def q(*values):
-        return tuple(int(round(v * 1e9)) for v in values)
-
-    name = type(prim).__name__
-    if name == "Segment":
-        ends = sorted([q(*prim.p0), q(*prim.p1)])
-        return ("S", *ends)
-    if name == "Arc":
-        return ("A", q(*prim.center, prim.radius, prim.start, prim.end))
-    return ("E", q(*prim.center, *prim.major, prim.ratio, prim.start, prim.end))
 
 
 def _check_joints(scene: Scene, kinds, params, part, layer):

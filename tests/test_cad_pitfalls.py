@@ -306,3 +306,58 @@ def test_hidden_geometry_and_harmless_closing_points(tmp_path):
     with pytest.raises(CadError, match=r"1 such entities are in paper space \(a layout\): cadbridge reads "
                                        r"model space, move them there in CAD"):
         cadbridge.load(ppath)
+
+
+@pytest.mark.parametrize("order", ["before", "after", "reversed"])
+def test_an_edge_drawn_twice_leaves_the_outline_closed_and_is_named(tmp_path, order):
+    """A 10 mm square on HOUSING with its bottom edge drawn twice (a LINE copied in place, before
+    or after the polyline, or drawn the other way round): the copy paired with its original as a
+    loop of two pieces that enclosed nothing, the other three edges were left open, and inspect
+    said 0 loops without a word; on a fill layer the run then stopped with "0 closed loops". The
+    copy is now left out, named, and the square is one loop of 100 mm^2. A real 0.01 mm gap
+    beside the copy is still reported (the copy hid it)."""
+    for gap in (0.0, 0.01):
+        doc = _doc()
+        msp = doc.modelspace()
+        a, b = ((0, 0), (10, 0)) if order != "reversed" else ((10, 0), (0, 0))
+        if order == "before":
+            line = msp.add_line(a, b, dxfattribs={"layer": "HOUSING"})
+        pl = msp.add_lwpolyline([(0, 0), (10, 0), (10, 10), (0, 10), (0, gap)],
+                                dxfattribs={"layer": "HOUSING"})
+        if order != "before":
+            line = msp.add_line(a, b, dxfattribs={"layer": "HOUSING"})
+        path = tmp_path / f"dup_{order}_{gap}.dxf"
+        doc.saveas(path)
+        d = cadbridge.load(path)
+        layer = d.layer("HOUSING")
+        told = [w for w in d.warnings if "draws the same" in w]
+        assert len(told) == 1, d.warnings
+        copy, first = (line, pl) if order != "before" else (pl, line)
+        assert (f"layer HOUSING: handle {copy.dxf.handle}" in told[0]
+                and f"as handle {first.dxf.handle}" in told[0]), told[0]
+        gaps = [w for w in d.warnings if "nearly closes" in w]
+        if gap == 0.0:
+            assert len(layer.loops) == 1 and not gaps, d.warnings
+            assert layer.loops[0].area == pytest.approx(100 * MM**2, rel=1e-12)
+        else:
+            assert len(gaps) == 1 and "gap of 0.01 mm at (0, 0.005) mm" in gaps[0], d.warnings
+
+
+def test_an_outline_copied_onto_itself_is_one_loop(tmp_path):
+    """A fill outline copied in place (Ctrl-C Ctrl-V at the same point) gave "2 closed loops"
+    without saying they were the same outline: now one loop, and the copy named with its pieces."""
+    doc = _doc()
+    msp = doc.modelspace()
+    pts = [(0, 0), (30, 0), (30, 20), (0, 20)]
+    first = msp.add_lwpolyline(pts, close=True, dxfattribs={"layer": "FILL"})
+    again = msp.add_lwpolyline(pts, close=True, dxfattribs={"layer": "FILL"})
+    path = tmp_path / "copied.dxf"
+    doc.saveas(path)
+    d = cadbridge.load(path)
+    assert len(d.layer("FILL").loops) == 1
+    assert d.layer("FILL").loops[0].area == pytest.approx(600 * MM**2, rel=1e-12)
+    told = [w for w in d.warnings if "draws the same" in w]
+    assert told == [f"{d.path}: layer FILL: handle {again.dxf.handle} draws the same LWPOLYLINE as "
+                    f"handle {first.dxf.handle} (4 pieces); the copy is left out (of the layer's "
+                    f"outlines, and of its walls: a wall drawn twice would push seeds with twice "
+                    f"its stiffness)"]

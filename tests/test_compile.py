@@ -393,10 +393,10 @@ def test_a_wall_drawn_twice_is_one_wall(tmp_path):
     base_model, base = compiled(tmp_path / "base")
     assert model.n_walls == base_model.n_walls
     dup = [w for w in info.warnings if "draws the same LINE" in w]
-    assert dup == [
-        f"{scene.label}: parts.housing: layer HOPPER handle {twice.dxf.handle} draws the same LINE as "
-        f"handle {first.dxf.handle}; the copy is left out (a wall drawn twice would push seeds with "
-        f"twice its stiffness)",
+    assert dup == [  # the drawing tells a copy on one layer, the part one across its layers
+        f"{scene.drawing.path}: layer HOPPER: handle {twice.dxf.handle} draws the same LINE as "
+        f"handle {first.dxf.handle}; the copy is left out (of the layer's outlines, and of its "
+        f"walls: a wall drawn twice would push seeds with twice its stiffness)",
         f"{scene.label}: parts.housing: layer BAFFLE handle {copy.dxf.handle} draws the same LINE as "
         f"handle {first.dxf.handle} on layer HOPPER; the copy is left out (a wall drawn twice would "
         f"push seeds with twice its stiffness)"]
