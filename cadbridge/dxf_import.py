@@ -20,7 +20,9 @@ What becomes what:
                           layer of the INSERT that places it, recursively. A nested reference
                           ezdxf would misplace (turned inside a non-uniform scale; a MINSERT in a
                           scaled or mirrored block) is a CadError naming it, not a distorted wall;
-                          so is a block that contains itself (directly or through others)
+                          so is a block that contains itself (directly or through others). A
+                          reference on a frozen layer is skipped with a warning: CAD shows none
+                          of it, whatever layers its content is on
     anything else         skipped, counted by DXF type (TEXT, MTEXT, DIMENSION, HATCH, POINT ...);
                           a DIMENSION is counted once, never expanded
 
@@ -216,6 +218,26 @@ def load(path, units: str | None = None, *, spline_tol: float | None = None,
     for key, name in reader._table_names.items():
         if key not in reader.prims and key not in reader.layer_skips:
             empty[name] = "nothing"
+    # a layer drawn in a paper-space layout (with a border or a note left in model space): say where
+    paper: dict[str, dict[str, int]] = defaultdict(lambda: defaultdict(int))
+    paper_names: dict[str, str] = {}
+    for layout in doc.layouts:
+        if not layout.is_modelspace:
+            for e in layout:
+                if e.dxftype() in WALL_TYPES or e.dxftype() == "INSERT":
+                    written = _layer_text(e.dxf.get("layer", "0") or "0")
+                    paper[layer_key(written)][layout.name] += 1
+                    paper_names.setdefault(layer_key(written), written)
+    by_key = {layer_key(k): k for k in empty}
+    for key, where in paper.items():
+        if key in reader.prims:
+            continue
+        name = by_key.get(key) or reader._table_names.get(key) or paper_names[key]
+        n = sum(where.values())
+        held = empty.get(name, "nothing")
+        empty[name] = (f"{held} in model space; {n} entit{'y' if n == 1 else 'ies'} in paper "
+                       f"space (layout {', '.join(where)}), which cadbridge does not read: move "
+                       f"{'it' if n == 1 else 'them'} to model space in CAD")
     return Drawing(path=spath, source_units=source_units, layers=layers,
                    skipped=dict(sorted(reader.skipped.items())), warnings=warnings,
                    empty_layers=empty, hidden_layers=hidden)
@@ -346,9 +368,12 @@ class _Reader:
         # per layer key: entity type -> count of what was read there but gave no wall
         self.layer_skips: dict[str, dict] = defaultdict(lambda: defaultdict(int))
         self.skip_names: dict[str, str] = {}  # layer key -> the name as first written
+        self._frozen: set[str] = set()  # layer keys of frozen layers (a reference there is hidden)
         for lay in doc.layers:
             name = _layer_text(lay.dxf.name)
             self._table_names.setdefault(layer_key(name), name)
+            if lay.is_frozen():
+                self._frozen.add(layer_key(name))
 
     # ---- helpers
     def _where(self, etype: str, handle: str) -> str:
@@ -412,6 +437,14 @@ class _Reader:
             self.layer_skips[layer_key(layer)][f"invisible {etype}"] += 1
             self.skip_names.setdefault(layer_key(layer), layer)
             return
+        if etype == "INSERT" and layer_key(layer) in self._frozen:
+            self._warn(f"{self._where('INSERT', handle)}: block {e.dxf.get('name', '?')!r} is "
+                       f"placed on frozen layer {layer}, so CAD shows none of it; skipped (thaw "
+                       f"the layer in CAD if it is part of the meter)")
+            self.skipped["INSERT"] += 1
+            self.layer_skips[layer_key(layer)]["INSERT on a frozen layer"] += 1
+            self.skip_names.setdefault(layer_key(layer), layer)
+            return
         n_before = self.n_prims
         try:
             if etype == "LINE":
@@ -430,6 +463,8 @@ class _Reader:
                 self._spline(e, layer, handle)
             elif etype == "INSERT":
                 self._insert(e, layer, handle)
+            elif etype == "HATCH" and e.dxf.get("associative", 0):
+                self.skipped[etype] += 1  # its boundary is drawn (and read) as entities of its own
             else:
                 self._skip(etype, handle)
             if etype != "INSERT" and self.n_prims == n_before:
@@ -490,21 +525,29 @@ class _Reader:
         s = self._zsign(e, "LWPOLYLINE", handle)
         widths = [float(e.dxf.get("const_width", 0.0) or 0.0)]
         widths += [max(float(a), float(b)) for a, b in e.get_points("se")]
-        if max(widths) > 0.0:
-            self._warn(f"{self._where('LWPOLYLINE', handle)}: width {max(widths) * self.f * 1e3:.4g} mm "
-                       f"ignored: the wall is the centre line (draw both faces of a thick wall)")
+        self._width_warning("LWPOLYLINE", handle, widths)
         pts = [(s * x, y, s * b) for x, y, b in e.get_points("xyb")]
         self._bulged(pts, bool(e.closed), layer, handle, "LWPOLYLINE")
+
+    def _width_warning(self, etype: str, handle: str, widths) -> None:
+        """A polyline drawn with a width (in drawing units) is read as its centre line: say so."""
+        if max(widths, default=0.0) > 0.0:
+            self._warn(f"{self._where(etype, handle)}: width {max(widths) * self.f * 1e3:.4g} mm "
+                       f"ignored: the wall is the centre line (draw both faces of a thick wall)")
 
     def _polyline(self, e, layer, handle):
         if e.is_2d_polyline:
             s = self._zsign(e, "POLYLINE", handle)
             pts = []
+            widths = [float(e.dxf.get(k, 0.0) or 0.0)
+                      for k in ("default_start_width", "default_end_width")]
             for v in e.vertices:
                 if v.dxf.get("flags", 0) & 16:  # spline frame control point: not on the curve
                     continue
                 loc = v.dxf.location
                 pts.append((s * loc.x, loc.y, s * float(v.dxf.get("bulge", 0.0))))
+                widths += [float(v.dxf.get(k, 0.0) or 0.0) for k in ("start_width", "end_width")]
+            self._width_warning("POLYLINE", handle, widths)
             self._bulged(pts, bool(e.is_closed), layer, handle, "POLYLINE")
         elif e.is_3d_polyline:
             locs = [v.dxf.location for v in e.vertices if not (v.dxf.get("flags", 0) & 16)]

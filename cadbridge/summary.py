@@ -7,12 +7,14 @@
                                        "length": float, "bbox": [xmin, ymin, xmax, ymax],
                                        "closed_loops": int}, ...},
      "skipped": {"TEXT": int, ...},
+     "hidden_layers": {"<layer>": "frozen" | "off", ...},
      "warnings": ["<one line>", ...]}
 
 Lengths [m] and boxes [m] are of the true curves in world coordinates (an arc's box includes its
 axis extremes inside the span); full circles count as arcs. `format_table(summary)` renders it for
 a terminal. ``warnings`` are the drawing's own (near gaps, a damaged file read by recovery, a
-units override, ...), as `seedsim inspect` prints them.
+units override, ...), as `seedsim inspect` prints them. ``hidden_layers`` are the layers with
+geometry that CAD does not show (frozen or off): it is read all the same, and the table marks them.
 """
 
 from __future__ import annotations
@@ -40,6 +42,7 @@ def summarize(drawing) -> dict:
         "source_units": drawing.source_units,
         "layers": layers,
         "skipped": {str(k): int(v) for k, v in drawing.skipped.items()},
+        "hidden_layers": {str(k): str(v) for k, v in getattr(drawing, "hidden_layers", {}).items()},
         "warnings": [str(w) for w in getattr(drawing, "warnings", ())],
     }
 
@@ -56,10 +59,11 @@ def format_table(summary: dict) -> str:
     head = ("layer", "segments", "arcs", "ellipses", "loops", "length [mm]",
             "xmin [mm]", "ymin [mm]", "xmax [mm]", "ymax [mm]")
     rows = []
+    hidden = summary.get("hidden_layers") or {}
     for name, d in summary["layers"].items():
         box = d["bbox"] or [float("nan")] * 4
         rows.append((
-            name, str(d["segments"]), str(d["arcs"]), str(d["elliptic_arcs"]),
+            f"{name} ({hidden[name]})" if name in hidden else name, str(d["segments"]), str(d["arcs"]), str(d["elliptic_arcs"]),
             str(d["closed_loops"]), f"{d['length'] * 1e3:.3f}",
             *(f"{v * 1e3:.3f}" for v in box),
         ))
@@ -82,4 +86,7 @@ def format_table(summary: dict) -> str:
         lines.append("skipped: " + ", ".join(f"{k} {v}" for k, v in skipped.items()))
     else:
         lines.append("skipped: none")
+    if hidden:
+        lines.append("hidden in CAD (read all the same; a scene that maps one is warned): "
+                     + ", ".join(f"{k} {v}" for k, v in hidden.items()))
     return "\n".join(lines)

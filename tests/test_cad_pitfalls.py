@@ -274,6 +274,28 @@ def test_a_polyline_width_is_named_as_ignored(tmp_path):
     assert len(drawing.layer("HOPPER").segments) == 3
 
 
+def test_an_old_style_polyline_width_is_named_too(tmp_path):
+    """R12 files (LibreCAD, FreeCAD) have only POLYLINE: its default width and its vertices'
+    widths were dropped without the word an LWPOLYLINE gets."""
+    doc = _doc("R12")
+    msp = doc.modelspace()
+    wide = msp.add_polyline2d([(0, 0), (50, 0)], dxfattribs={"layer": "HOPPER",
+                                                             "default_start_width": 1.5,
+                                                             "default_end_width": 1.5})
+    taper = msp.add_polyline2d([(0, 10), (50, 10)], dxfattribs={"layer": "HOPPER"})
+    taper.vertices[0].dxf.start_width = 2.0
+    taper.vertices[0].dxf.end_width = 0.5
+    msp.add_polyline2d([(0, 20), (50, 20)], dxfattribs={"layer": "HOPPER"})
+    path = tmp_path / "wide12.dxf"
+    doc.saveas(path)
+    drawing = cadbridge.load(path, units="mm")
+    ignored = [w for w in drawing.warnings if "ignored: the wall is the centre line" in w]
+    assert len(ignored) == 2, drawing.warnings
+    assert f"POLYLINE handle {wide.dxf.handle}: width 1.5 mm" in ignored[0]
+    assert f"POLYLINE handle {taper.dxf.handle}: width 2 mm" in ignored[1]
+    assert len(drawing.layer("HOPPER").segments) == 3
+
+
 def test_hidden_geometry_and_harmless_closing_points(tmp_path):
     """An invisible circle on the wheel layer became a second wheel; frozen / off layers were
     listed as any other; a closed polyline whose last vertex repeats its first got a "zero-length
@@ -361,3 +383,94 @@ def test_an_outline_copied_onto_itself_is_one_loop(tmp_path):
                     f"handle {first.dxf.handle} (4 pieces); the copy is left out (of the layer's "
                     f"outlines, and of its walls: a wall drawn twice would push seeds with twice "
                     f"its stiffness)"]
+
+
+def test_a_block_placed_on_a_frozen_layer_is_left_out(tmp_path):
+    """An old wheel kept as a block reference on a frozen layer (a 60 mm circle and a line, both
+    on WHEEL inside the block) became part of the wheel, though CAD shows none of it: freezing
+    the reference's layer hides the whole reference, whatever layers its content is on. It is
+    now skipped and named; a reference on a layer that is only off keeps its content on other
+    layers (CAD shows that), and one nested in a block on a thawed layer is hidden the same way."""
+    doc = _doc()
+    doc.layers.add("OLD_VARIANT").freeze()
+    doc.layers.add("SPARE").off()
+    old = doc.blocks.new("OLD_WHEEL")
+    old.add_circle((0, 0), 30, dxfattribs={"layer": "WHEEL"})
+    old.add_line((0, 0), (30, 0), dxfattribs={"layer": "WHEEL"})
+    outer = doc.blocks.new("OUTER")
+    nested = outer.add_blockref("OLD_WHEEL", (0, 0), dxfattribs={"layer": "OLD_VARIANT"})
+    msp = doc.modelspace()
+    msp.add_circle((0, 0), 50, dxfattribs={"layer": "WHEEL"})
+    frozen = msp.add_blockref("OLD_WHEEL", (100, 0), dxfattribs={"layer": "OLD_VARIANT"})
+    msp.add_blockref("OLD_WHEEL", (200, 0), dxfattribs={"layer": "SPARE"})
+    msp.add_blockref("OUTER", (300, 0), dxfattribs={"layer": "HOUSING"})
+    path = tmp_path / "frozen_insert.dxf"
+    doc.saveas(path)
+    d = cadbridge.load(path)
+    wheel = d.layer("WHEEL")
+    # the 50 mm wheel, and the block's content placed at x = 200 mm by the reference on SPARE
+    assert sorted(round(a.radius / MM, 9) for a in wheel.arcs) == [30.0, 50.0]
+    assert [round(a.center[0] / MM, 9) for a in wheel.arcs if a.radius < 40 * MM] == [200.0]
+    assert len(wheel.segments) == 1 and wheel.segments[0].p0[0] == pytest.approx(200 * MM)
+    told = [w for w in d.warnings if "frozen layer" in w]
+    assert told == [
+        f"{path}: INSERT handle {frozen.dxf.handle}: block 'OLD_WHEEL' is placed on frozen layer "
+        f"OLD_VARIANT, so CAD shows none of it; skipped (thaw the layer in CAD if it is part of "
+        f"the meter)",
+        f"{path}: INSERT handle {msp.query('INSERT')[-1].dxf.handle}/{nested.dxf.handle}: block "
+        f"'OLD_WHEEL' is placed on frozen layer OLD_VARIANT, so CAD shows none of it; skipped "
+        f"(thaw the layer in CAD if it is part of the meter)"], d.warnings
+    assert d.skipped["INSERT"] == 2
+
+
+def test_a_layer_drawn_in_paper_space_is_told_where_it_is(tmp_path):
+    """The meter drawn in a layout, with only a border and a note in model space: the scene's
+    wheel layer "holds no wall geometry (nothing)", though it held 3 pieces in Layout1. The
+    message now says they are in paper space and what to do; a layer with a note in model space
+    and lines in paper space says both."""
+    from modeler.checks import _missing_layer
+    from modeler.errors import SceneError
+
+    doc = _doc()
+    doc.layers.add("WHEEL")
+    msp = doc.modelspace()
+    msp.add_lwpolyline([(0, 0), (300, 0), (300, 200), (0, 200)], close=True,
+                       dxfattribs={"layer": "BORDER"})
+    msp.add_text("note", dxfattribs={"layer": "HOPPER"})
+    paper = doc.layouts.get("Layout1")
+    paper.add_circle((0, 0), 50, dxfattribs={"layer": "WHEEL"})
+    paper.add_line((0, 0), (10, 0), dxfattribs={"layer": "WHEEL"})
+    paper.add_arc((0, 0), 40, 0, 90, dxfattribs={"layer": "WHEEL"})
+    paper.add_line((0, 0), (10, 0), dxfattribs={"layer": "HOPPER"})
+    path = tmp_path / "paper.dxf"
+    doc.saveas(path)
+    d = cadbridge.load(path)
+    assert list(d.layers) == ["BORDER"]
+    assert d.empty_layers["WHEEL"] == ("nothing in model space; 3 entities in paper space (layout "
+                                       "Layout1), which cadbridge does not read: move them to model "
+                                       "space in CAD")
+    assert d.empty_layers["HOPPER"].startswith("1 TEXT in model space; 1 entity in paper space ")
+    with pytest.raises(SceneError) as err:
+        _missing_layer("s.toml", "parts.wheel.layers", "wheel", d, path)
+    assert "3 entities in paper space (layout Layout1)" in str(err.value)
+
+
+def test_an_associative_hatch_is_counted_without_advice(tmp_path):
+    """A hatch tied to a housing outline that is drawn (an associative hatch) got the advice to
+    explode it into lines, which would draw the outline twice; a hatch with no outline of its
+    own keeps the warning."""
+    doc = _doc()
+    msp = doc.modelspace()
+    pts = [(0, 0), (30, 0), (30, 20), (0, 20)]
+    msp.add_lwpolyline(pts, close=True, dxfattribs={"layer": "HOUSING"})
+    tied = msp.add_hatch(dxfattribs={"layer": "HOUSING"})
+    tied.paths.add_polyline_path(pts, is_closed=True)
+    tied.dxf.associative = 1
+    loose = msp.add_hatch(dxfattribs={"layer": "HOUSING"})
+    loose.paths.add_polyline_path([(50, 0), (60, 0), (60, 10)], is_closed=True)
+    path = tmp_path / "hatch.dxf"
+    doc.saveas(path)
+    d = cadbridge.load(path)
+    told = [w for w in d.warnings if "HATCH" in w]
+    assert len(told) == 1 and f"1 HATCH entity (handle {loose.dxf.handle}) skipped" in told[0], told
+    assert d.skipped["HATCH"] == 2 and len(d.layer("HOUSING").loops) == 1

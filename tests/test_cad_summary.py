@@ -27,7 +27,8 @@ def drawing(tmp_path):
 
 def test_summary_exact_json_form(drawing):
     s = summarize(drawing)
-    assert set(s) == {"units", "source_units", "layers", "skipped", "warnings"}
+    assert set(s) == {"units", "source_units", "layers", "skipped", "hidden_layers", "warnings"}
+    assert s["hidden_layers"] == {}
     assert s["warnings"] == list(drawing.warnings)
     assert s["units"] == "m" and s["source_units"] == "mm"
     assert s["skipped"] == {"TEXT": 2}

@@ -110,6 +110,33 @@ def test_inspect_table_and_unitless_refusal(tmp_path):
     assert "WALL" in r.stdout
 
 
+def test_inspect_marks_the_layers_cad_hides(tmp_path):
+    """Frozen and off layers were listed as any other: their geometry is read (a scene that maps
+    one is warned), and the table and the JSON now say which they are."""
+    import ezdxf
+
+    doc = ezdxf.new()
+    doc.header["$INSUNITS"] = 4
+    doc.layers.add("CONSTR").freeze()
+    doc.layers.add("OLD").off()
+    msp = doc.modelspace()
+    msp.add_circle((0, 0), 50, dxfattribs={"layer": "WHEEL"})
+    msp.add_line((0, 0), (10, 0), dxfattribs={"layer": "CONSTR"})
+    msp.add_line((0, 5), (10, 5), dxfattribs={"layer": "OLD"})
+    f = tmp_path / "hidden.dxf"
+    doc.saveas(f)
+    r = seedsim("inspect", f)
+    assert r.returncode == 0, r.stderr
+    rows = {ln.split()[0]: ln for ln in r.stdout.splitlines()[3:] if ln and ln[0] != " "}
+    assert rows["CONSTR"].startswith("CONSTR (frozen) ") and rows["OLD"].startswith("OLD (off) ")
+    assert rows["WHEEL"].split()[1:4] == ["0", "1", "0"]
+    assert r.stdout.rstrip().endswith("hidden in CAD (read all the same; a scene that maps one is "
+                                      "warned): CONSTR frozen, OLD off")
+    got = json.loads(seedsim("inspect", f, "--json").stdout)
+    assert got["hidden_layers"] == {"CONSTR": "frozen", "OLD": "off"}
+    assert set(got["layers"]) == {"WHEEL", "CONSTR", "OLD"}
+
+
 # ---------------------------------------------------------------------------------------- run
 @pytest.mark.parametrize("scene", SAMPLE_SCENES, ids=lambda p: p.name)
 def test_every_sample_scene_runs_a_few_steps(scene):
