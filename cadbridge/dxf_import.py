@@ -33,7 +33,8 @@ OCS point (x, y) is the world point (-x, y), an OCS CCW arc from a0 to a1 is the
 Constant elevation (z) is projected away.
 
 Handles: a top-level entity's own handle; block content "INSERT/child" (e.g. "2F/1A", nested
-"2F/30/1A"), where child is the handle of the entity in the block definition ("?" if unknown).
+"2F/30/1A"), where child is the handle of the entity in the block definition ("?" if unknown);
+a copy of an array (MINSERT) adds its row and column, "2F[1,2]/1A".
 """
 
 from __future__ import annotations
@@ -727,10 +728,14 @@ class _Reader:
             self._drop_degenerate_round(name)
         inserts = list(e.multi_insert()) if e.mcount > 1 else [e]
         self._expanding.append(name)
+        # each copy of an array (MINSERT) by its place in it: "2F[1,2]" is row 1, column 2 (ezdxf
+        # yields them row by row, one per distinct place: a zero spacing gives one column)
+        cols = int(e.dxf.get("column_count", 1) or 1) if e.dxf.get("column_spacing", 0.0) else 1
         try:
-            for ins in inserts:
+            for k, ins in enumerate(inserts):
+                where = f"{handle}[{k // cols},{k % cols}]" if len(inserts) > 1 else handle
                 for child in ins.virtual_entities():
-                    self.entity(child, parent_layer=layer, prefix=handle)
+                    self.entity(child, parent_layer=layer, prefix=where)
         finally:
             self._expanding.pop()
         for att in e.attribs:  # attached attributes are text

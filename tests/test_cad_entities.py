@@ -554,6 +554,11 @@ def test_minsert_grid(tmp_path):
     expect = {tuple(np.round(xform([(c * 20, r * 10)], (0, 0), 1, 1, 90)[0], 6))
               for r in range(2) for c in range(3)}
     assert centres == expect
+    # each copy is named by its row and column, so that a warning about one can be found
+    h = ins.dxf.handle
+    named = {a.source.handle.split("/")[0]: tuple(np.round(a.center / MM, 6)) for a in layer.arcs}
+    assert named == {f"{h}[{r},{c}]": tuple(np.round(xform([(c * 20, r * 10)], (0, 0), 1, 1, 90)[0], 6))
+                     for r in range(2) for c in range(3)}
 
 
 def test_layer_lookup_is_case_insensitive_and_names_known_layers(tmp_path):
