@@ -28,7 +28,7 @@ import numpy as np
 
 from reports import ReportError
 from reports.html import data_uri, esc, fmt, page
-from reports.plots import new_figure, save_figure
+from reports.plots import new_figure, save_figure, spacing_counts
 from reports.run_io import open_run, stopped_early, write_json_atomic
 from reports.stats import compute_stats, report_settings
 
@@ -212,14 +212,13 @@ def _spread(values) -> dict:
 def _plot_hist(rows, path) -> Path:
     fig = new_figure(7.0, 4.0)
     ax = fig.add_subplot(1, 1, 1)
-    bins = np.arange(0.0, 3.55, 0.1)
     drawn = 0
     for row in rows:
         st = row["stats"]
         if not st or not st["spacings"]:
             continue
-        r = np.clip(np.asarray(st["spacings"]) / st["xr_m"], 0.0, 3.5)
-        ax.hist(r, bins=bins, histtype="step", density=True, lw=1.5, label=row["label"])
+        edges, counts = spacing_counts(np.asarray(st["spacings"]) / st["xr_m"], 0.1, 3.5)
+        ax.stairs(counts / (counts.sum() * 0.1), edges, lw=1.5, label=row["label"])
         drawn += 1
     for b in (0.5, 1.5):
         ax.axvline(b, color="black", ls="--", lw=1)
@@ -241,7 +240,10 @@ def _index_bars(labels, bars, path, title_note="") -> Path:
         ax = fig.add_subplot(2, 2, k + 1)
         vals = [b[0] for b in bars[key]]
         sds = [b[1] or 0.0 for b in bars[key]]
-        ax.bar(x, [v if v is not None else 0.0 for v in vals], yerr=sds if any(sds) else None,
+        heights = [v if v is not None else 0.0 for v in vals]
+        # an index is a percentage: the bar of one SD stops at 0 % (8 ± 14 % is not -6 %)
+        err = [[min(sd, h) for sd, h in zip(sds, heights)], sds]
+        ax.bar(x, heights, yerr=err if any(sds) else None,
                capsize=3, color=["#1f77b4" if v is not None else "#cccccc" for v in vals])
         for xi, (v, sd, dots) in zip(x, bars[key]):
             if dots:
@@ -327,10 +329,15 @@ def write_comparison(run_dirs, out_dir, *, labels=None, standard: str | None = N
                         f'<td colspan="10" class="fail">{esc(s.get("error"))}</td></tr>')
             continue
         checks = {c["index"]: c["pass"] for c in s["checks"]}
+        meaningful = s.get("stats_status", "ok") == "ok"
+        if not meaningful:  # two seeds' one spacing is not a QFI of 100 %: say so in the row
+            status = f"{status}; {s['stats_status']}"
 
         def cell(key, value):
             ok = checks.get(key)
             cls = "" if ok is None else (' class="num pass"' if ok else ' class="num fail"')
+            if not meaningful:
+                return f'<td class="num note">({fmt(value)})</td>'
             return f"<td{cls or ' class=num'}>{fmt(value)}</td>"
 
         cp = s["cells_percent"]

@@ -98,6 +98,17 @@ def page(title: str, body: str) -> str:
     )
 
 
+def fmt_against(value, limit, digits: int = 2) -> str:
+    """`value` with `digits` decimals, or as many more (up to 6) as it takes not to print the
+    limit it was judged against: 30.004 % failing "≤ 30 %" read "30.00 | ≤ 30 % | fail"."""
+    if not isinstance(value, (float, np.floating)) or limit is None or value == limit:
+        return fmt(value, digits)
+    d = digits
+    while d < 6 and float(f"{float(value):.{d}f}") == float(limit):
+        d += 1
+    return f"{float(value):.{d}f}"
+
+
 def stats_table(stats: dict) -> str:
     """The indices table with the standard's limits and pass/fail (HTML fragment)."""
     checks = {c["index"]: c for c in stats.get("checks", [])}
@@ -117,7 +128,8 @@ def stats_table(stats: dict) -> str:
         chk = checks.get(key)
         limit = f"{esc(chk['op'])} {chk['limit']:g} %" if chk else ""
         result = _pass_cell(chk["pass"]) if chk else "<td></td>"
-        out.append(f'<tr><td>{esc(label)}</td><td class="num">{fmt(value)}</td>'
+        shown = fmt_against(value, chk["limit"]) if chk else fmt(value)
+        out.append(f'<tr><td>{esc(label)}</td><td class="num">{shown}</td>'
                    f"<td>{limit}</td>{result}</tr>")
     out.append("</table>")
     return "\n".join(out)

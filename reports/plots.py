@@ -19,6 +19,8 @@ import numpy as np
 
 __all__ = [
     "plot_spacing_histogram",
+    "spacing_counts",
+    "HIST_TOP",
     "plot_discharge",
     "plot_cell_fill",
     "plot_flow",
@@ -60,6 +62,26 @@ def _no_data(ax, text: str) -> None:
     ax.set_yticks([])
 
 
+#: the spacing histograms' last bin [Xr]: longer spacings are drawn in it (one 10 Xr gap would
+#: otherwise squeeze every other bar to a line)
+HIST_TOP = 5.0
+
+
+def spacing_counts(ratio, bin_width: float, top: float) -> tuple[np.ndarray, np.ndarray]:
+    """Bins of the spacing histograms: (edges (K + 1,) [Xr], counts (K,)) over [0, top], each bin
+    closed on the right as the classes are (`stats.classify_spacings`, with its BOUNDARY_TOL): a
+    spacing of exactly 0.5 Xr is a multiple and sits left of the 0.5 line, 1.5 Xr a single.
+    Spacings above `top` are counted in the last bin. ratio: (N,) spacings [Xr]."""
+    from reports.stats import BOUNDARY_TOL
+
+    k = int(round(top / bin_width))
+    edges = np.arange(k + 1) * bin_width
+    r = np.minimum(np.asarray(ratio, dtype=np.float64), top)
+    idx = np.searchsorted(edges * (1.0 + BOUNDARY_TOL), r, side="left") - 1
+    counts = np.bincount(np.clip(idx, 0, k - 1), minlength=k)
+    return edges, counts
+
+
 def plot_spacing_histogram(stats: dict, path, *, bin_width: float = 0.1) -> Path:
     """Spacing histogram in units of Xr with the 0.5 / 1.5 Xr class boundaries.
 
@@ -75,12 +97,13 @@ def plot_spacing_histogram(stats: dict, path, *, bin_width: float = 0.1) -> Path
         _no_data(ax, stats.get("status", "no spacings"))
     else:
         r = spacings / xr
-        top = max(3.5, float(np.ceil(r.max() / 0.5) * 0.5))
-        bins = np.arange(0.0, top + bin_width, bin_width)
+        top = min(HIST_TOP, max(3.5, float(np.ceil(r.max() / 0.5) * 0.5)))
+        edges, counts = spacing_counts(r, bin_width, top)
         ax.axvspan(0.0, 0.5, color=BAND_COLORS["multiple"], alpha=0.12, lw=0)
         ax.axvspan(0.5, 1.5, color=BAND_COLORS["single"], alpha=0.12, lw=0)
         ax.axvspan(1.5, top, color=BAND_COLORS["miss"], alpha=0.12, lw=0)
-        ax.hist(r, bins=bins, color="#1f77b4", edgecolor="white", linewidth=0.5)
+        ax.bar(edges[:-1], counts, width=bin_width, align="edge", color="#1f77b4",
+               edgecolor="white", linewidth=0.5)
         for b in (0.5, 1.5):
             ax.axvline(b, color="black", lw=1.0, ls="--")
         ymax = ax.get_ylim()[1] * 1.25  # head room for the labels
@@ -94,7 +117,9 @@ def plot_spacing_histogram(stats: dict, path, *, bin_width: float = 0.1) -> Path
             ax.text(x, ymax * 0.95, f"{label}\n{fmt(stats.get(key))}", ha="center", va="top",
                     fontsize=8)
         ax.set_xlim(0.0, top)
-        ax.set_xlabel(f"spacing / Xr  (Xr = {xr * 100:.2f} cm)")
+        over = int(np.sum(r > top))
+        ax.set_xlabel(f"spacing / Xr  (Xr = {xr * 100:.2f} cm)"
+                      + (f"; {over} above {top:g} Xr in the last bin" if over else ""))
         ax.set_ylabel("spacings")
     ax.set_title("Seed spacing")
     fig.tight_layout()

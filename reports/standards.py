@@ -45,9 +45,15 @@ class Limit:
     label: str
 
 
+#: relative tolerance on Xr at a band's edges (`Band.contains`), as stats.BOUNDARY_TOL on x / Xr
+BAND_TOL = 1e-9
+
+
 @dataclass(frozen=True)
 class Band:
-    """Limits that apply for xr_min < Xr <= xr_max [m] (None: unbounded)."""
+    """Limits that apply for xr_min < Xr <= xr_max [m] (None: unbounded). An Xr within
+    `BAND_TOL` (relative) of an edge is on it: 12.3 km/h over 41 r/min x 25 cells is 20 cm, which
+    floating point makes 0.20000000000000004 m."""
 
     xr_min: float | None
     xr_max: float | None
@@ -56,9 +62,9 @@ class Band:
     def contains(self, xr: float | None) -> bool:
         if xr is None:
             return self.xr_min is None and self.xr_max is None
-        if self.xr_min is not None and not xr > self.xr_min:
+        if self.xr_min is not None and not xr > self.xr_min * (1.0 + BAND_TOL):
             return False
-        if self.xr_max is not None and not xr <= self.xr_max:
+        if self.xr_max is not None and not xr <= self.xr_max * (1.0 + BAND_TOL):
             return False
         return True
 

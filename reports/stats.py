@@ -7,8 +7,9 @@ sensor segment a -> b the seed crossed to (+1 left of a -> b, −1 right), so wh
 sensor's geometry: the side whose normal points down (−y) — +1 for a line drawn right-to-left,
 −1 for one drawn left-to-right. For a (near-)vertical sensor, or without the sensor geometry,
 "down" falls back to the direction most crossings took (noted in `notes`). `direction` may also
-be +1 / −1 (that sign only), "majority", or 0 / "both". Seeds that bounce back up across a
-non-removing sensor are therefore counted once. Settings: forward speed v [km/h], and the
+be +1 / −1 (that sign only), "majority", or 0 / "both". A seed is counted once, at its first
+crossing in that direction: one that bounces back up across a non-removing sensor and falls
+through again is not a second seed (`sensor.repeat_crossings` counts such crossings). Settings: forward speed v [km/h], and the
 nominal release rate r [seeds/s] — a seed wheel's n/60 · z (speed n [rpm], z cells per
 revolution), or `[report] release_rate` given for any meter (a belt's speed over its hole pitch, a
 slide's stroke rate), which then takes precedence.
@@ -288,6 +289,16 @@ def _select(events, sensor, sensor_names, direction, sensor_lines):
     other = int(np.count_nonzero(at & ~sel))
     info["direction"] = value
     info["direction_rule"] = how
+    # a seed is counted once, at its first crossing: one that bounced back up and fell through
+    # again crossed down twice, and its second crossing was a false multiple
+    info["repeat_crossings"] = 0
+    if "particle" in cols and np.any(sel):
+        idx = np.flatnonzero(sel)
+        idx = idx[np.argsort(time[idx], kind="stable")]
+        _, first = np.unique(np.asarray(cols["particle"], dtype=np.int64)[idx], return_index=True)
+        info["repeat_crossings"] = int(idx.size - first.size)
+        sel = np.zeros_like(sel)
+        sel[idx[first]] = True
     return np.sort(time[sel]), info, other, int(time.size)
 
 
@@ -356,6 +367,10 @@ def compute_stats(
     spacings = v * np.diff(times) if n >= 2 else np.zeros(0)
     ratio = spacings / xr
     notes: list[str] = []
+    if sensor_info.get("repeat_crossings"):
+        k = sensor_info["repeat_crossings"]
+        notes.append(f"{k} crossing{'s' if k > 1 else ''} by seeds already counted (bounced back "
+                     f"across the sensor and through it again) not counted again")
 
     stats: dict = {
         "status": "ok",

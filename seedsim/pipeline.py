@@ -573,6 +573,7 @@ def seeding_summary(run_dir) -> str | None:
     seeds counted, the three indices, the CV of the qualified spacings (as the page gives it) and
     the standard's verdict; a check that could not be made ("n/a" on the page) is not a failure.
     Too few seeds for statistics: the count and stats.json's status."""
+    from reports.html import fmt_against
     from reports.stats import FEW_SPACINGS
 
     p = Path(run_dir) / "stats.json"
@@ -594,10 +595,17 @@ def seeding_summary(run_dir) -> str | None:
         k = int(st.get("n_spacings") or 0)
         if 0 < k < FEW_SPACINGS:
             verdict += f"; only {k} spacings, one seed moves an index ~{100.0 / k:.0f} points"
+        limits = {c.get("index"): c.get("limit") for c in checks}
+
+        def shown(key, value):  # never the very limit a failing value was judged against
+            return f"{fmt_against(value, limits.get(key), 1)} %"
+
         cv = (st.get("gbt6973") or {}).get("cv_qualified")
-        cv_text = "n/a" if cv is None else f"{cv:.1f} %"
-        return (f"seeding: {n} seeds counted, QFI {st['quality_of_feed_index']:.1f} %, "
-                f"miss {st['miss_index']:.1f} %, multiples {st['multiples_index']:.1f} %, CV of "
+        cv_text = "n/a" if cv is None else shown("gbt6973.cv_qualified", cv)
+        return (f"seeding: {n} seeds counted, "
+                f"QFI {shown('quality_of_feed_index', st['quality_of_feed_index'])}, "
+                f"miss {shown('miss_index', st['miss_index'])}, "
+                f"multiples {shown('multiples_index', st['multiples_index'])}, CV of "
                 f"qualified spacings {cv_text} ({verdict})")
     except (OSError, ValueError, KeyError, TypeError, AttributeError):
         return None

@@ -33,7 +33,7 @@ def _event_run(path, ratios, *, status="finished", message="", report=REPORT, fr
                                   "citation": "see https://example.org/soy"}, "dt": 2e-5,
                         "steps": 1234, "report": report,
                         "timings": {"compile_s": 1.5, "loop_s": 2.5}})
-    w.append_events([(t, 0, 0, 0, -0.08, 0, -1, -1) for t in times])  # downward
+    w.append_events([(t, k, 0, 0, -0.08, 0, -1, -1) for k, t in enumerate(times)])  # downward, one each
     for k in range(frames):
         w.append_frame(0.05 * k, [[0.01 * k, 0.0]], [0.3 * k], [[0.2, 0.0]], [1.0], [True],
                        [0.0, 0.4 * k], np.zeros((2, 2)))
@@ -146,6 +146,16 @@ def test_comparison(tmp_path):
     assert (tmp_path / "cmp" / "comparison_hist.png").exists()
     with pytest.raises(ReportError, match="no run directories"):
         write_comparison([], tmp_path / "cmp2")
+    # a run of two seeds has one spacing: its "QFI 100 %" is shown in brackets, uncoloured, and
+    # its row says why (the single-run page did, the table read as a perfect run)
+    two = _event_run(tmp_path / "two", [1.0])
+    html = write_comparison([a, two], tmp_path / "cmp3", labels=["ideal", "two"]).read_text(
+        encoding="utf-8")
+    row = next(r for r in html.split("<tr>") if r.startswith("<td>two</td>"))
+    assert "finished; too few seeds crossed the sensor (2)" in row and "not meaningful" in row
+    assert '<td class="num note">(100.00)</td>' in row and "pass" not in row
+    ideal = next(r for r in html.split("<tr>") if r.startswith("<td>ideal</td>"))
+    assert 'class="num pass"' in ideal
 
 
 def test_synthetic_run_report_end_to_end(tmp_path):
@@ -257,3 +267,38 @@ def test_comparison_rows_never_read_the_same(tmp_path):
     write_comparison([b, a], tmp_path / "cmp")
     data = json.loads((tmp_path / "cmp" / "comparison.json").read_text())
     assert [r["label"] for r in data["runs"]] == ["rpm45 (sweepB)", "rpm45 (sweepA)"]
+
+
+def test_spacing_histogram_bins_close_on_the_right_as_the_classes_do():
+    """Spacings of exactly 0.5 and 1.5 Xr are a multiple and a single (stats.classify_spacings):
+    the histogram drew them right of the 0.5 and 1.5 lines, in the singles and misses bands,
+    beside labels that said 25 % multiples and 0 % misses. Each band's bars now hold its class."""
+    from reports.plots import spacing_counts
+    from reports.stats import classify_spacings
+
+    xr = 0.125
+    times = np.array([0.0, 0.0625, 0.25, 0.375, 0.5])  # exact in binary: ratios 0.5, 1.5, 1, 1
+    r = np.diff(times) * 1.0 / xr  # 1 m/s
+    assert list(r) == [0.5, 1.5, 1.0, 1.0]
+    rng = np.random.default_rng(3)
+    r = np.concatenate([r, rng.uniform(0.0, 3.4, 200), 0.5 * (1 + 1e-12) * np.ones(3),
+                        0.5 * (1 + 1e-6) * np.ones(2), [9.0]])
+    edges, counts = spacing_counts(r, 0.1, 3.5)
+    assert len(edges) == 36 and edges[5] == pytest.approx(0.5) and counts.sum() == len(r)
+    cls = classify_spacings(r)
+    assert counts[:5].sum() == np.sum(cls == 0)      # left of the 0.5 line: the multiples
+    assert counts[5:15].sum() == np.sum(cls == 1)    # between the lines: the singles
+    assert counts[15:].sum() == np.sum(cls == 2)     # right of 1.5: the misses (9 Xr in the last)
+    assert counts[-1] >= 1
+
+
+def test_a_value_beside_its_limit_is_never_printed_as_the_limit():
+    """A CV of 30.004 % failing "≤ 30 %" read "30.00 | ≤ 30 % | fail" on the page and "30.0 %"
+    on the terminal: it now gets the digits that tell it from the limit."""
+    from reports.html import fmt_against
+
+    assert fmt_against(30.004, 30.0) == "30.004" and fmt_against(29.996, 30.0) == "29.996"
+    assert fmt_against(30.004, 30.0, 1) == "30.004" and fmt_against(30.04, 30.0, 1) == "30.04"
+    assert fmt_against(30.0, 30.0) == "30.00" and fmt_against(31.2, 30.0) == "31.20"
+    assert fmt_against(30.0000001, 30.0) == "30.000000"  # no more than 6 decimals
+    assert fmt_against(None, 30.0) == "—" and fmt_against(12.5, None) == "12.50"

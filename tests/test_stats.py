@@ -210,6 +210,13 @@ def test_seed_flow():
 def test_standards_table():
     assert thresholds_for("JB/T 10293", 0.05)["band"] == "Xr ≤ 10 cm"
     assert thresholds_for("JB/T 10293", 0.15)["band"] == "10 cm < Xr ≤ 20 cm"
+    # an Xr on an edge is on it, whatever floating point makes of it: 12.3 km/h, 41 r/min and 25
+    # cells give 20 cm as 0.20000000000000004 m, which took the "Xr > 20 cm" row
+    xr = (12.3 / 3.6) / (41 / 60 * 25)
+    assert xr != 0.2 and xr == pytest.approx(0.2, rel=1e-15)
+    assert thresholds_for("JB/T 10293", xr)["band"] == "10 cm < Xr ≤ 20 cm"
+    assert thresholds_for("JB/T 10293", 0.2 * (1 + 1e-6))["band"] == "Xr > 20 cm"
+    assert thresholds_for("JB/T 10293", 0.1 * (1 - 1e-15))["band"] == "Xr ≤ 10 cm"
     lim = {x["index"]: x["limit"] for x in thresholds_for("JB/T 10293", 0.25)["limits"]}
     assert lim == {"quality_of_feed_index": 80.0, "multiples_index": 15.0, "miss_index": 8.0,
                    "gbt6973.cv_qualified": 30.0}
@@ -236,7 +243,7 @@ def _event_run(path, times, report):
                   wall_kind=np.zeros(0), wall_params=np.zeros((0, 8)), wall_part=np.zeros(0),
                   part_center=np.zeros((1, 2)), sensor_line=np.array([[0, 0, 1, 0]]),
                   sensor_names=["outlet"], meta={"report": report})
-    w.append_events([(t, 0, 0, 0, 0, 0, -1, -1) for t in times])  # down through a -> b
+    w.append_events([(t, k, 0, 0, 0, 0, -1, -1) for k, t in enumerate(times)])  # down through a -> b
     w.append_frame(0.0, [[0, 0]], [0], [[0, 0]], [0], [True], [0], [[0, 0]])
     w.finish("finished")
 
@@ -277,3 +284,20 @@ def test_monte_carlo_cell_model_recovered():
     n_miss_spacings = s["n_miss"]
     empties_between = sum(1 for k in range(1, per_cell.size - 1) if per_cell[k] == 0)
     assert abs(n_miss_spacings - empties_between) <= int(0.01 * per_cell.size)
+
+
+def test_a_seed_that_bounces_back_across_the_sensor_is_counted_once():
+    """Seed 0 crosses down at 0.1 s, back up at 0.12 s and down again at 0.14 s; seeds 1-4 follow
+    a cell period apart. Five seeds, four spacings of one period: QFI 100 %. Counting seed 0's
+    second downward crossing gave six seeds and a false multiple (QFI 80 %)."""
+    times = [0.1, 0.12, 0.14, 0.2, 0.3, 0.4, 0.5]
+    ev = {"time": np.array(times), "sensor": np.zeros(7, dtype=int),
+          "direction": np.array([1, -1, 1, 1, 1, 1, 1]), "particle": np.array([0, 0, 0, 1, 2, 3, 4])}
+    s = compute_stats(ev, direction=1, **SETTINGS)
+    assert s["n_events"] == 5 and s["event_times"] == [0.1, 0.2, 0.3, 0.4, 0.5]
+    assert s["quality_of_feed_index"] == pytest.approx(100.0) and s["multiples_index"] == 0.0
+    assert s["sensor"]["repeat_crossings"] == 1 and s["n_events_other_direction"] == 1
+    assert any("1 crossing by seeds already counted" in n for n in s["notes"])
+    # without particle numbers (an older caller) every crossing counts, as before
+    ev.pop("particle")
+    assert compute_stats(ev, direction=1, **SETTINGS)["n_events"] == 6
