@@ -435,17 +435,18 @@ def share_variant(base: str, variant: Variant, run_dir: str, leader: str, leader
         return VariantResult(variant.name, "not run", "the sweep was interrupted before it started",
                              run_dir, 0.0)
     try:
+        overrides = _variant_overrides(variant, run_path)
         meta = json.loads((run_path / "run.json").read_text()) if (run_path / "run.json").is_file() else {}
         own = meta.get("status") == "finished" and not stopped_early(meta)
         if own:
-            own = _model_changed(base, _variant_overrides(variant, run_path), meta, "ran")[0] is None
+            own = _model_changed(base, overrides, meta, "ran")[0] is None
         if not own:
             if run_path.exists():
                 shutil.rmtree(run_path)
             shutil.copytree(leader_dir, run_path)
             meta = json.loads((run_path / "run.json").read_text())
-            meta["overrides"] = dict(variant.overrides)  # the report's scene is set by _rereport
-            meta["copied_from"] = leader
+            meta["overrides"] = overrides  # as its own run would record them; the report's
+            meta["copied_from"] = leader     # scene is set by _rereport
             write_json_atomic(run_path / "run.json", meta)
     except Exception as exc:  # noqa: BLE001 - a failed variant must not stop the sweep
         return VariantResult(variant.name, "failed", f"copying the run of {leader!r}: "
