@@ -518,8 +518,9 @@ def _run_variant(base: str, variant: Variant, run_dir: str, max_steps=None, repo
                 changed, _ = _model_changed(base, overrides, meta, "ran")
                 if changed is None:  # deterministic: the same model fails the same way again
                     return VariantResult(variant.name, "failed", f"failed earlier with this same "
-                                         f"model; not rerun: {meta.get('message')}", str(run_path),
-                                         0.0)
+                                         f"model; not rerun: {meta.get('message')} (change the "
+                                         f"variant, or delete {run_path.name} to run it again)",
+                                         str(run_path), 0.0)
                 why = f"{changed}; rerun"
             elif status == "interrupted" and (run_path / "checkpoint.npz").exists():
                 changed, _ = _model_changed(base, overrides, meta, "started")

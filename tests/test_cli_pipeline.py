@@ -334,6 +334,7 @@ def test_sweep_local_processes_skip_finished_and_report_failures(tmp_path):
     assert bad["status"] == "failed" and r.returncode == 1
     assert bad["message"].startswith("failed earlier with this same model; not rerun: seed ")
     assert "deeper than 20%" in bad["message"]
+    assert bad["message"].endswith("(change the variant, or delete bad to run it again)")
     # and its run directory is not resumed either: one line, exit 2, the run left as it was
     run_json = Path(bad["run_dir"]) / "run.json"
     before = run_json.read_text()
