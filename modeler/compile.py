@@ -230,7 +230,8 @@ FORWARD_SPEED_MAX = 40.0
 def _plausibility_warnings(scene: Scene, label: str, mat_names, domain, prims) -> list:
     """Values that run but are most likely a slip: a density in g/cm³, gravity pointing up, a
     forward speed no planter drives, a domain box in millimetres typed as metres, no sensor at all
-    (nothing is counted) and an output interval longer than the run."""
+    (nothing is counted), a feed's fractions that do not sum to 1 (or 100) and an output interval
+    longer than the run."""
     spec = scene.spec
     out = []
     for m in mat_names:
@@ -256,6 +257,12 @@ def _plausibility_warnings(scene: Scene, label: str, mat_names, domain, prims) -
                        f"until they leave it")
     if not spec.sensors:
         out.append(f"{label}: no [[sensors]]: no seed is counted, so the report has no statistics")
+    for k, feed in enumerate(spec.feeds):
+        total = sum(feed.fractions) if feed.fractions is not None else 1.0
+        if abs(total - 1.0) > 1e-6 and abs(total - 100.0) > 1e-6:  # 100: given in per cent
+            shares = ", ".join(f"{f / total:.3g}" for f in feed.fractions)
+            out.append(f"{label}: feeds[{k}].fractions sum to {total:g}, not 1: they are taken as "
+                       f"shares ({shares})")
     if spec.run.output_interval > spec.run.duration > 0.0:
         out.append(f"{label}: run.output_interval: {spec.run.output_interval:g} s is longer than "
                    f"run.duration ({spec.run.duration:g} s): the trajectory and the animation get "

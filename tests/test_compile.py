@@ -715,14 +715,15 @@ def test_a_scene_without_a_seed_wheel_is_told_its_report_has_no_spacing(tmp_path
     ({"domain.box": [-100.0, -100.0, 200.0, 250.0]}, "domain.box spans 350 m, "),
     ({"sensors": []}, "no [[sensors]]: no seed is counted"),
     ({"run.output_interval": 5.0}, "run.output_interval: 5 s is longer than run.duration (0.5 s)"),
+    ({"feeds.0.fractions": [0.5]}, "feeds[0].fractions sum to 0.5, not 1: they are taken as shares (1)"),
 ], ids=["density-g-cm3", "gravity-up", "forward-speed", "domain-in-mm", "no-sensor",
-        "output-interval"])
+        "output-interval", "fractions"])
 def test_values_that_run_but_are_likely_a_slip_are_named(tmp_path, override, says):
     """A density typed in g/cm³, gravity upwards, 800 km/h, a domain box in mm typed as m, or no
     sensor at all ran without a word (a designer's walk); the test meter itself says none of it."""
     _, base = compiled(tmp_path)
     slips = ("kg/m^3; seeds are", "points up", "planters sow", "domain.box spans", "no [[sensors]]",
-             "is longer than run.duration")
+             "is longer than run.duration", "fractions sum to")
     assert not [w for w in base.warnings if any(s in w for s in slips)], base.warnings
     (tmp_path / "slip").mkdir()
     _, info = compiled(tmp_path / "slip", overrides=override)
