@@ -644,6 +644,9 @@ def build_report(run_dir, *, formats=None, fps=None, size=None, quiet=True, stan
         kwargs["standard"] = get_standard(standard).name  # an unknown name: one line, exit 2
     if formats is not None:
         kwargs["formats"] = formats
+        if formats:  # an animation of a format not asked for now is an older one: not beside it
+            for f in set(ANIMATION_FORMATS) - {str(f).lower() for f in formats}:
+                (run_dir / f"animation.{f}").unlink(missing_ok=True)
     if fps is not None:
         kwargs["fps"] = fps
     if size is not None:

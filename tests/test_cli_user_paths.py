@@ -593,3 +593,19 @@ def test_quiet_run_still_says_where_the_run_went(tmp_path):
     r2 = seedsim("run", scene, "-q", "--no-report", cwd=tmp_path)
     assert r.stdout.splitlines() == ["run directory: runs/tiny"], r.stdout
     assert r2.stdout.splitlines() == ["run directory: runs/tiny-2"], r2.stdout
+
+
+def test_a_report_in_one_format_takes_the_older_animation_of_the_other_away(tmp_path):
+    """`report --formats gif` after a report with an mp4 left that mp4 beside the new GIF, an
+    animation of the run as it was reported before; now only the formats asked for are there."""
+    from reports.synthetic import write_synthetic_run
+
+    run = tmp_path / "syn"
+    write_synthetic_run(run, n_seeds=6, n_frames=6, dt_frame=0.05)
+    assert seedsim("report", run, "--formats", "mp4,gif", "--size", "64x48").returncode == 0
+    assert (run / "animation.mp4").is_file() and (run / "animation.gif").is_file()
+    r = seedsim("report", run, "--formats", "gif", "--size", "64x48")
+    assert r.returncode == 0, r.stderr
+    assert (run / "animation.gif").is_file() and not (run / "animation.mp4").exists()
+    html = (run / "report.html").read_text(encoding="utf-8")
+    assert "animation.mp4" not in html
