@@ -7,7 +7,8 @@
                       (quality_of_feed_index, multiples_index, miss_index, precision,
                       precision_cv_mean, gbt6973 cv_qualified, flow cv, seeds-per-cell shares),
                       xr_m, n_events, checks (pass/fail against the standard), jammed (seeds
-                      taken out pinched between parts, run.json "jams"; None if not recorded)
+                      taken out jammed, run.json "jams"; None if not recorded), tail_gap_s and
+                      last_seed_s (a meter that stopped delivering: stats.json tail_gap_s)
                       with `groups` (replicates of one design, e.g. a sweep's `seeds`), also
                       "variants": per group its runs, the seeds counted per run, jammed, and per
                       index the values, mean, sample standard deviation (n - 1; None for one
@@ -30,7 +31,7 @@ from reports import ReportError
 from reports.html import data_uri, esc, fmt, page
 from reports.plots import new_figure, save_figure, spacing_counts
 from reports.run_io import open_run, stopped_early, write_json_atomic
-from reports.stats import compute_stats, report_settings
+from reports.stats import compute_stats, record_end, report_settings
 
 __all__ = ["write_comparison", "collect", "aggregate", "INDEX_KEYS", "GROUP_KEYS"]
 
@@ -94,7 +95,7 @@ def collect(run_dirs, labels=None, standard: str | None = None) -> list[dict]:
                 sensor=cfg["sensor"], sensor_names=names,
                 sensor_lines=run.sensor_line if run.has_trajectory else None,
                 direction=cfg["direction"], standard=standard or cfg["standard"],
-                flow_window=cfg["flow_window"],
+                flow_window=cfg["flow_window"], t_end=record_end(run.meta),
             )
             row["stats"] = st
             jams = run.meta.get("jams")
@@ -159,6 +160,8 @@ def _summary_row(row: dict) -> dict:
         standard=st["thresholds"]["standard"],
         checks=st["checks"],
         all_pass=_all_pass(st["checks"]),
+        tail_gap_s=st.get("tail_gap_s"),
+        last_seed_s=st["event_times"][-1] if st["event_times"] else None,
     )
     return out
 
@@ -332,6 +335,9 @@ def write_comparison(run_dirs, out_dir, *, labels=None, standard: str | None = N
         meaningful = s.get("stats_status", "ok") == "ok"
         if not meaningful:  # two seeds' one spacing is not a QFI of 100 %: say so in the row
             status = f"{status}; {s['stats_status']}"
+        if s.get("tail_gap_s"):  # a QFI of 100 % from a meter that stopped sowing half-way
+            status = (f"{status}; no seed after t = {s['last_seed_s']:.3g} s (the last "
+                      f"{s['tail_gap_s']:.3g} s)")
 
         def cell(key, value):
             ok = checks.get(key)

@@ -61,12 +61,14 @@ __all__ = [
     "seed_flow",
     "report_settings",
     "BOUNDARY_TOL",
+    "FEW_FLOW_WINDOWS",
     "EDGE_FRACTION",
     "PHASE_CANDIDATES",
     "FEW_SPACINGS",
 ]
 
 BOUNDARY_TOL = 1e-9  # relative tolerance on x / Xr at the 0.5 and 1.5 boundaries
+FEW_FLOW_WINDOWS = 5  # a flow CV from fewer windows than this is noted as rough
 EDGE_FRACTION = 0.1  # an arrival within this fraction of T of a window edge is "near" it
 PHASE_CANDIDATES = 200
 FLOW_WINDOW_CELLS = 10  # default flow window [cell periods]
@@ -121,12 +123,14 @@ def _divisions(ratio: np.ndarray) -> dict:
     return {name: int(c) for name, c in zip(("I", "II", "III", "IV", "V"), counts)}
 
 
-def seeds_per_cell(times: np.ndarray, period: float) -> dict:
+def seeds_per_cell(times: np.ndarray, period: float, t_end: float | None = None) -> dict:
     """Seeds per cell window (see the module docstring for the phase rule).
 
     Args:
         times: (K,) float64 arrival times [s].
         period: cell period T [s] > 0.
+        t_end: the end of the record [s] (the run's); the whole windows between the last arrival
+            and it are counted, empty (cells that passed with no seed); None: up to the last one.
     Returns:
         dict: period_s, phase_s (window edges at phase_s + k·T), n_windows, first_window_start_s,
         counts {"0", "1", "2", "3+"} (number of windows), shares (fractions, None when no
@@ -160,6 +164,10 @@ def seeds_per_cell(times: np.ndarray, period: float) -> dict:
     phase = best[1] * period
     k = np.floor((t - phase) / period).astype(np.int64)
     per_window = np.bincount(k - k.min())
+    if t_end is not None and t_end > t[-1]:
+        whole = int(np.floor((t_end - phase) / period * (1.0 + 1e-12))) - k.min()  # ends <= t_end
+        if whole > per_window.size:
+            per_window = np.concatenate([per_window, np.zeros(whole - per_window.size, np.int64)])
     n_win = int(per_window.size)
     counts = {
         "0": int(np.count_nonzero(per_window == 0)),
@@ -179,11 +187,13 @@ def seeds_per_cell(times: np.ndarray, period: float) -> dict:
     return out
 
 
-def seed_flow(times: np.ndarray, window: float) -> dict:
+def seed_flow(times: np.ndarray, window: float, t_end: float | None = None) -> dict:
     """Seed flow in consecutive whole windows from the first arrival.
 
     Args:
         times: (K,) float64 arrival times [s]; window: window length [s] > 0.
+        t_end: the end of the record [s]: whole windows up to it (a meter that stopped delivering
+            has windows of no seeds); None: up to the last arrival.
     Returns:
         dict: window_s, t_start_s, n_windows, t (window starts [s]), rate (seeds/s per window),
         mean_rate (seeds/s, None without a whole window), cv (% , None with fewer than 2).
@@ -200,7 +210,8 @@ def seed_flow(times: np.ndarray, window: float) -> dict:
     }
     if t.size == 0 or not window > 0.0:
         return out
-    n_win = int(math.floor((t[-1] - t[0]) / window * (1.0 + 1e-12)))
+    last = max(t[-1], t_end) if t_end is not None else t[-1]
+    n_win = int(math.floor((last - t[0]) / window * (1.0 + 1e-12)))
     if n_win < 1:
         out["t_start_s"] = _f(t[0])
         return out
@@ -315,6 +326,7 @@ def compute_stats(
     direction: int | str = "down",
     standard: str = DEFAULT_STANDARD,
     flow_window: float | None = None,
+    t_end: float | None = None,
 ) -> dict:
     """Seeding-uniformity statistics (definitions in the module docstring).
 
@@ -333,6 +345,9 @@ def compute_stats(
             the module docstring.
         standard: threshold table name (`reports.standards.STANDARDS`).
         flow_window: flow window [s]; default 10 cell periods.
+        t_end: the end of the record [s] (the run's simulated time): the cells and flow windows
+            run to it, and a last arrival more than 1.5 cell periods before it is named
+            (`tail_gap_s`: the meter stopped delivering). None: the record ends at the last seed.
 
     Returns:
         a JSON-ready dict: status, settings, sensor, xr_m, cell_period_s, n_events, spacings
@@ -411,6 +426,10 @@ def compute_stats(
             if n < 2
             else f"too few seeds crossed the sensor ({n}): 1 spacing, statistics not meaningful"
         )
+        if n < 2:  # (two seeds get the "only 1 spacing" note below)
+            notes.append("run longer: a seed needs the time from the fill to the sensor (about half "
+                         "a turn of the wheel) before it is counted, and the indices need 20 or "
+                         "more spacings")
     if sensor_info["direction_rule"].startswith("majority ("):
         notes.append(f"counting direction {sensor_info['direction']:+d}: "
                      + sensor_info["direction_rule"])
@@ -471,14 +490,31 @@ def compute_stats(
                 f"precision needs at least 2 single spacings ({singles.size} found): not computed"
             )
     stats["gbt6973"] = gbt
-    stats["cells"] = seeds_per_cell(times, period)
+    end = float(t_end) if t_end is not None and n and float(t_end) > times[-1] else None
+    stats["tail_gap_s"] = None
+    if end is not None and end - times[-1] > 1.5 * period * (1.0 + BOUNDARY_TOL):
+        gap = end - times[-1]
+        stats["tail_gap_s"] = gap
+        notes.append(f"no seed crossed the sensor in the last {gap:.3g} s of the run "
+                     f"({gap / period:.1f} cell periods, after t = {times[-1]:.4g} s): the meter "
+                     f"stopped delivering (a bridged or empty hopper?); the spacing indices end at "
+                     f"the last seed, the cells and flow tables count the empty time")
+    stats["cells"] = seeds_per_cell(times, period, end)
     window = float(flow_window) if flow_window else FLOW_WINDOW_CELLS * period
-    stats["flow"] = seed_flow(times, window)
+    stats["flow"] = seed_flow(times, window, end)
     if stats["flow"]["cv"] is None and n >= 2:
         notes.append(
             f"flow CV needs at least 2 whole windows of {window:.4g} s "
             f"({stats['flow']['n_windows']} in the record)"
         )
+    elif stats["flow"]["cv"] is not None and stats["flow"]["n_windows"] < FEW_FLOW_WINDOWS:
+        notes.append(f"flow CV from only {stats['flow']['n_windows']} windows of {window:.4g} s: "
+                     f"run longer before judging the flow's steadiness")
+    c = stats["cells"]["counts"]
+    if stats.get("multiples_index") and not (c["2"] or c["3+"]):
+        notes.append("the spacing multiples are two seeds closer than 0.5 Xr in neighbouring cell "
+                     "windows (one late, the next early): no window holds two, so the seeds-per-"
+                     "cell table shows no doubles")
     thr = thresholds_for(standard, xr)
     stats["thresholds"] = thr
     stats["checks"] = evaluate(stats, thr)
@@ -530,6 +566,15 @@ def report_settings(run) -> dict:
     return out
 
 
+def record_end(meta: dict) -> float | None:
+    """The simulated time [s] a run's events cover (run.json ``t_end``), None if not recorded."""
+    try:
+        t = float(meta.get("t_end"))
+    except (TypeError, ValueError):
+        return None
+    return t if math.isfinite(t) and t > 0.0 else None
+
+
 def write_stats(run_dir, *, standard: str | None = None, sensor=None) -> dict:
     """Compute the statistics of a run directory from its events and run.json's report block
     and write them to `stats.json` (atomically).
@@ -557,6 +602,7 @@ def write_stats(run_dir, *, standard: str | None = None, sensor=None) -> dict:
         direction=cfg["direction"],
         standard=standard or cfg["standard"],
         flow_window=cfg["flow_window"],
+        t_end=record_end(run.meta),
     )
     stats["run"] = {"path": str(Path(run.path)), "status": run.status, "message": run.message}
     jams = run.meta.get("jams") or []

@@ -582,7 +582,9 @@ def seeding_summary(run_dir) -> str | None:
         n = int(st["n_events"])
         if st.get("status", "ok") != "ok" or st.get("quality_of_feed_index") is None:
             return (f"seeding: {n} seed{'' if n == 1 else 's'} counted: "
-                    f"{st.get('status', 'no statistics')}")
+                    f"{st.get('status', 'no statistics')}"
+                    + (f"; no seed in the last {st['tail_gap_s']:.3g} s of the run"
+                       if st.get("tail_gap_s") else ""))
         checks = st.get("checks") or ()
         failed = [_check_name(c) for c in checks if c.get("pass") is False]
         passed = [c for c in checks if c.get("pass") is True]
@@ -595,6 +597,9 @@ def seeding_summary(run_dir) -> str | None:
         k = int(st.get("n_spacings") or 0)
         if 0 < k < FEW_SPACINGS:
             verdict += f"; only {k} spacings, one seed moves an index ~{100.0 / k:.0f} points"
+        if st.get("tail_gap_s"):
+            verdict += (f"; no seed in the last {st['tail_gap_s']:.3g} s: the meter stopped "
+                        f"delivering")
         limits = {c.get("index"): c.get("limit") for c in checks}
 
         def shown(key, value):  # never the very limit a failing value was judged against

@@ -301,3 +301,26 @@ def test_a_seed_that_bounces_back_across_the_sensor_is_counted_once():
     # without particle numbers (an older caller) every crossing counts, as before
     ev.pop("particle")
     assert compute_stats(ev, direction=1, **SETTINGS)["n_events"] == 6
+
+
+def test_a_meter_that_stops_delivering_is_named_and_its_empty_cells_counted():
+    """14 seeds one cell period apart (T = 0.1 s, the last at 1.35 s) in a run that goes on to
+    2.1 s: every spacing is a single (QFI 100 %), and so it read, though the hopper had bridged
+    and 7.5 cell periods passed with no seed. With the record's end the note says so, the
+    seeds-per-cell table counts the 7 whole windows after the last seed as empty (14 of 21
+    windows hold one seed), and the flow has its second window, 4 seeds against 10."""
+    times = 0.05 + T * np.arange(14)
+    old = compute_stats(_events(times), **SETTINGS)
+    s = compute_stats(_events(times), t_end=2.1, **SETTINGS)
+    assert s["quality_of_feed_index"] == old["quality_of_feed_index"] == pytest.approx(100.0)
+    assert old["tail_gap_s"] is None and s["tail_gap_s"] == pytest.approx(0.75)
+    assert any("no seed crossed the sensor in the last 0.75 s of the run (7.5 cell periods, "
+               "after t = 1.35 s)" in n for n in s["notes"])
+    assert old["cells"]["counts"] == {"0": 0, "1": 14, "2": 0, "3+": 0}
+    assert s["cells"]["counts"] == {"0": 7, "1": 14, "2": 0, "3+": 0}
+    assert s["cells"]["percent"]["0"] == pytest.approx(100 * 7 / 21)
+    assert old["flow"]["n_windows"] == 1 and old["flow"]["cv"] is None
+    assert s["flow"]["rate"] == pytest.approx([10.0, 4.0])
+    assert s["flow"]["cv"] == pytest.approx(100 * np.std([10, 4], ddof=1) / 7)
+    # a record that ends within 1.5 periods of the last seed is a meter still sowing
+    assert compute_stats(_events(times), t_end=1.35 + 1.4 * T, **SETTINGS)["tail_gap_s"] is None
