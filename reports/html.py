@@ -324,8 +324,10 @@ def write_report(
         head = [
             f'<p>Status: <b>{esc(stats["status"])}</b>. Sensor '
             f'<b>{esc(stats["sensor"]["name"] or stats["sensor"]["index"])}</b>, '
-            f'{stats["n_events"]} seeds counted ({esc(stats["settings"]["direction_rule"])}), '
-            f'{stats["n_spacings"]} spacings, Xr = {stats["xr_m"] * 100:.2f} cm, '
+            f'{stats["n_events"]} seed{"" if stats["n_events"] == 1 else "s"} counted '
+            f'({esc(stats["settings"]["direction_rule"])}), '
+            f'{stats["n_spacings"]} spacing{"" if stats["n_spacings"] == 1 else "s"}, '
+            f'Xr = {stats["xr_m"] * 100:.2f} cm, '
             f'cell period {stats["cell_period_s"] * 1000:.2f} ms.</p>',
             stats_table(stats),
             f'<p class="note">Limits: {esc(thr["standard"])} ({esc(thr["title"])}), '

@@ -6,6 +6,7 @@ A sweep file (TOML) names a base scene and its variants::
     base = "inner_cell_soybean.toml"      # relative to the sweep file
     name = "rpm"                           # optional; the sweep directory's default name
     seeds = [1, 2, 3]                      # optional: every variant once per run.seed (replicates)
+    set = { "run.duration" = 2.0 }         # optional: overrides every variant starts from
 
     [sweep.grid]                           # optional: the cartesian product of these values
     "parts.wheel.motion.rpm" = [20.0, 30.0, 40.0]
@@ -15,6 +16,8 @@ A sweep file (TOML) names a base scene and its variants::
     set = { "run.duration" = 2.0 }         # dotted scene keys -> values
     drawing = { generator = "outer_cell_wheel", params = { wheel_diameter = 80.0 } }
 
+The variants are the grid's points and the `[[variants]]`, one after the other (not their
+product); `[sweep] set` applies to all of them, each variant's own values taking precedence.
 `drawing.generator` names a generator of `samples.generate` (`make_<generator>`); the variant's
 drawing is generated into `<sweep dir>/drawings/<variant>/` and replaces `[drawing] file`.
 
@@ -61,7 +64,7 @@ from pathlib import Path
 __all__ = ["SweepError", "Variant", "VariantResult", "SweepSummary", "load_sweep", "check_variants",
            "run_sweep", "run_variant", "share_variant", "replicate_group"]
 
-_SWEEP_KEYS = {"base", "name", "grid", "workers", "seeds"}
+_SWEEP_KEYS = {"base", "name", "grid", "workers", "seeds", "set"}
 #: how long [s] a sweep waits for the Dask scheduler it is given to answer
 SCHEDULER_TIMEOUT_S = 10
 _VARIANT_KEYS = {"name", "set", "drawing"}
@@ -108,8 +111,9 @@ def _slug(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.=-]+", "_", text).strip("_").lstrip(".").strip("_") or "variant"
 
 
-def load_sweep(path) -> tuple[Path, str, list[Variant], int | None]:
-    """Read and check a sweep file: (base scene path, sweep name, variants, workers)."""
+def load_sweep(path) -> tuple[Path, str, list[Variant], int | None, dict]:
+    """Read and check a sweep file: (base scene path, sweep name, variants, workers, the overrides
+    of `[sweep] set` that every variant starts from)."""
     path = Path(path)
     if not path.exists():
         raise SweepError(f"{path}: sweep file not found")
@@ -139,6 +143,10 @@ def load_sweep(path) -> tuple[Path, str, list[Variant], int | None]:
     if workers is not None and (not isinstance(workers, int) or workers < 1):
         raise SweepError(f"{path}: sweep.workers: expected a positive integer, got {workers!r}")
 
+    common = sw.get("set", {})
+    if not isinstance(common, dict):
+        raise SweepError(f"{path}: sweep.set: expected a table of \"dotted.key\" = value for every "
+                         f"variant")
     variants: list[Variant] = []
     grid = sw.get("grid") or {}
     if not isinstance(grid, dict):
@@ -151,7 +159,8 @@ def load_sweep(path) -> tuple[Path, str, list[Variant], int | None]:
         for combo in itertools.product(*(grid[k] for k in keys)):
             ov = dict(zip(keys, combo))
             label = ",".join(f"{k.split('.')[-1]}={v}" for k, v in ov.items())
-            variants.append(Variant(name=_slug(label), overrides=ov, where=f"sweep.grid ({label})"))
+            variants.append(Variant(name=_slug(label), overrides={**common, **ov},
+                                    where=f"sweep.grid ({label})"))
     for idx, v in enumerate(data.get("variants", [])):
         where = f"{path}: variants[{idx}]"
         if not isinstance(v, dict):
@@ -172,17 +181,20 @@ def load_sweep(path) -> tuple[Path, str, list[Variant], int | None]:
                 raise SweepError(f"{where}.drawing: expected {{ generator = \"name\", params = {{...}} }}")
             gen, params = d["generator"], dict(d.get("params", {}))
             _generator(gen, where)  # fail early on an unknown generator
-        variants.append(Variant(name=_slug(vname), overrides=dict(ov), generator=gen,
+        variants.append(Variant(name=_slug(vname), overrides={**common, **ov}, generator=gen,
                                 generator_params=params, where=f"variants[{idx}] ({vname})"))
     if not variants:
         raise SweepError(f"{path}: no variants: give [sweep.grid] or [[variants]]")
     if "seeds" in sw:
+        if "run.seed" in common:
+            raise SweepError(f"{path}: sweep.set sets run.seed, which sweep.seeds sets for every "
+                             "variant; remove one of them")
         variants = _replicates(path, sw["seeds"], variants)
     names = [v.name for v in variants]
     dup = {n for n in names if names.count(n) > 1}
     if dup:
         raise SweepError(f"{path}: variants: duplicate name {sorted(dup)[0]!r}")
-    return base, name, variants, workers
+    return base, name, variants, workers, dict(common)
 
 
 def replicate_group(run_name: str) -> str:
@@ -234,15 +246,15 @@ def _set_where(variant: Variant) -> str:
     return f"{variant.where}.set" if variant.where.startswith("variants[") else variant.where
 
 
-def check_variants(sweep_file, base: Path, variants: list[Variant]) -> None:
+def check_variants(sweep_file, base: Path, variants: list[Variant], common=None) -> None:
     """Check every variant against the base scene before any of them runs: the generator's
     parameters (the drawing is generated into a temporary folder) and the overrides, validated with
     the scene as `modeler.load_scene` does (schema, references, layers of the drawing), then
     compiled as a run compiles it (`modeler.compile.compile_scene`: a time step above the stable
     limit, a feed region too small for its seeds, a speed in the wrong unit; 0.2-1 s a variant),
     so that what only the engine can find (a jam, say) is all that fails a variant once it runs. A
-    mistake raises `SweepError`, one line naming the sweep file and the variant; replicates of one
-    variant are checked once (the feeds' random seed is the one setting not compared)."""
+    mistake raises `SweepError`, one line naming the sweep file and the variant (and the run.seed
+    of a replicate: how many seeds a feed region takes depends on the sizes drawn)."""
     import inspect
     import tempfile
 
@@ -254,11 +266,20 @@ def check_variants(sweep_file, base: Path, variants: list[Variant]) -> None:
     from reports.standards import get_standard
 
     label = str(base)
+    if common:  # `[sweep] set` first: its mistake is the sweep's, not the first variant's
+        try:
+            load_scene(label, overrides=common)
+        except (SceneError, CadError) as exc:
+            msg = " ".join(str(exc).split())
+            rest = msg[len(label) + 2:] if msg.startswith(f"{label}: ") else msg
+            rest = rest.removeprefix("override ").replace(" (override)", "", 1)
+            raise SweepError(f"{sweep_file}: sweep.set: {rest}") from None
     seen = set()
+    compiled = set()  # the groups of replicates one of which compiled
     with tempfile.TemporaryDirectory(prefix="seedsim-sweep-check-") as tmp:
         for k, v in enumerate(variants):
-            key = json.dumps([{o: x for o, x in v.overrides.items() if o != "run.seed"},
-                              v.generator, v.generator_params], sort_keys=True, default=str)
+            key = json.dumps([v.overrides, v.generator, v.generator_params], sort_keys=True,
+                             default=str)
             if key in seen:
                 continue
             seen.add(key)
@@ -306,7 +327,12 @@ def check_variants(sweep_file, base: Path, variants: list[Variant]) -> None:
                 msg = " ".join(str(exc).split())
                 if msg.startswith(f"{label}: "):
                     msg = f"{msg[len(label) + 2:]} (base scene {Path(label).name})"
+                if v.group is not None and v.group in compiled:  # the sizes drawn set the room
+                    where += (f" with run.seed = {v.overrides.get('run.seed')} (its other seeds "
+                              f"compile)")
                 raise SweepError(f"{where}: {msg}") from None
+            if v.group is not None:
+                compiled.add(v.group)
 
 
 def _show(value) -> str:
@@ -632,6 +658,16 @@ def _connect(scheduler: str):
                          f"tcp://host:8786") from None
 
 
+def _stale_runs(sweep_dir: Path, variants) -> list[str]:
+    """The run directories in a sweep directory that no variant of the sweep file names now (an
+    earlier version of the file ran them), sorted."""
+    if not sweep_dir.is_dir():
+        return []
+    names = {v.name for v in variants}
+    return sorted(d.name for d in sweep_dir.iterdir()
+                  if d.is_dir() and d.name not in names and (d / "run.json").is_file())
+
+
 def _check_sweep_dir(sweep_dir: Path, sweep_file) -> None:
     """A sweep writes into a new or empty folder, or into its own earlier sweep directory (whose
     finished runs it keeps); never into a run directory, a folder of other files, or another sweep
@@ -666,8 +702,8 @@ def run_sweep(sweep_file, *, out=None, workers=None, scheduler=None, max_steps=N
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
                                 or workers < 1):
         raise SweepError(f"--workers/-j: expected a whole number >= 1, got {workers!r}")
-    base, name, variants, file_workers = load_sweep(sweep_file)
-    check_variants(sweep_file, base, variants)
+    base, name, variants, file_workers, common = load_sweep(sweep_file)
+    check_variants(sweep_file, base, variants, common)
     sweep_dir = Path(out) if out else Path("runs") / name
     _check_sweep_dir(sweep_dir, sweep_file)
     client = _connect(scheduler) if scheduler else None  # before anything is written
@@ -682,6 +718,13 @@ def run_sweep(sweep_file, *, out=None, workers=None, scheduler=None, max_steps=N
         raise
     jobs = [(v, str((sweep_dir / v.name).resolve())) for v in variants]
     results: list[VariantResult] = []
+    stale = _stale_runs(sweep_dir, variants)
+    if stale and not quiet:
+        shown = ", ".join(stale[:4]) + (f" and {len(stale) - 4} more" if len(stale) > 4 else "")
+        print(f"seedsim: warning: {sweep_dir} holds {len(stale)} run{'s' if len(stale) > 1 else ''} "
+              f"of variants no longer in {sweep_file} ({shown}): left as they are and not in the "
+              f"comparison; a glob such as {sweep_dir}/*.seed* still finds them", file=sys.stderr,
+              flush=True)
     # variants of one model (they differ only in [report]): the first runs, the others follow it
     leaders, followers = {}, {}
     for v, d in jobs:

@@ -477,3 +477,84 @@ def _cmdline(proc_dir: Path) -> str:
         return (proc_dir / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
     except OSError:
         return ""
+
+
+def test_sweep_set_applies_to_every_variant_and_its_mistake_is_named(tmp_path):
+    """`[sweep] set` is what every variant starts from: a designer put a shorter duration in a
+    [[variants]] entry beside a grid and got a 13th variant instead. The grid's points and the
+    variants each take it, their own values win, and a bad key in it is the sweep's line."""
+    from seedsim.sweep import SweepError, check_variants, load_sweep
+
+    tiny_scene(tmp_path)
+    sw = tmp_path / "set.sweep.toml"
+    sw.write_text("""
+[sweep]
+base = "tiny.toml"
+set = { "run.duration" = 0.02, "parts.wheel.motion.rpm" = 25.0 }
+
+[sweep.grid]
+"parts.wheel.motion.rpm" = [20.0, 30.0]
+
+[[variants]]
+name = "slow-long"
+set = { "run.duration" = 0.05 }
+""")
+    base, _, variants, _, common = load_sweep(sw)
+    got = {v.name: v.overrides for v in variants}
+    assert got == {"rpm=20.0": {"run.duration": 0.02, "parts.wheel.motion.rpm": 20.0},
+                   "rpm=30.0": {"run.duration": 0.02, "parts.wheel.motion.rpm": 30.0},
+                   "slow-long": {"run.duration": 0.05, "parts.wheel.motion.rpm": 25.0}}
+    check_variants(sw, base, variants, common)  # all of them compile
+    sw.write_text(sw.read_text().replace('"run.duration" = 0.02', '"run.durration" = 0.02'))
+    base, _, variants, _, common = load_sweep(sw)
+    with pytest.raises(SweepError) as err:
+        check_variants(sw, base, variants, common)
+    msg = str(err.value)
+    assert msg.startswith(f"{sw}: sweep.set: ") and "run.durration" in msg and "\n" not in msg
+    sw.write_text(sw.read_text().replace("[sweep]\n", "[sweep]\nseeds = [1, 2]\n").replace(
+        '"run.durration" = 0.02', '"run.seed" = 3'))
+    with pytest.raises(SweepError, match=r"sweep.set sets run.seed, which sweep.seeds sets"):
+        load_sweep(sw)
+
+
+def test_runs_of_variants_no_longer_in_the_sweep_are_named(tmp_path):
+    """After a sweep file is edited, the runs of its removed variants stay in the sweep folder,
+    and `compare runs/x/*.seed*` mixed them with the new ones without a word. The sweep now
+    names them (they are left as they are, and not in its comparison)."""
+    tiny_scene(tmp_path)
+    sw = rpm_sweep(tmp_path)
+    out = tmp_path / "sw"
+    r = seedsim("sweep", sw, "-o", out, "-j", 1, "--no-report", "--max-steps", 20)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "no longer in" not in r.stderr
+    sw.write_text(sw.read_text().split("[[variants]]\nname = \"rpm40\"")[0])
+    r = seedsim("sweep", sw, "-o", out, "-j", 1, "--no-report", "--max-steps", 20)
+    assert r.returncode == 0, r.stdout + r.stderr
+    said = [ln for ln in r.stderr.splitlines() if "no longer in" in ln]
+    assert len(said) == 1 and f"{out} holds 1 run of variants no longer in {sw} (rpm40.seed1)" in said[0]
+    assert list(results(out)) == ["rpm20.seed1"] and (out / "rpm40.seed1" / "run.json").exists()
+
+
+def test_every_replicate_is_checked_before_any_runs(tmp_path):
+    """How many seeds a feed region holds depends on the run.seed (the lattice's random offset):
+    the tiny meter's fill holds 775 seeds with seed 1 and 765 with seed 2. Replicates were checked
+    once, so a count of 770 ran seed 1 and failed seed 2 mid-sweep; now the sweep stops first,
+    naming the seed."""
+    tiny_scene(tmp_path)
+    sw = tmp_path / "full.sweep.toml"
+    sw.write_text("""
+[sweep]
+base = "tiny.toml"
+seeds = [1, 2]
+
+[[variants]]
+name = "full"
+set = { "feeds.0.count" = 770 }
+""")
+    out = tmp_path / "sw"
+    r = seedsim("sweep", sw, "-o", out, "-j", 1, "--no-report")
+    assert r.returncode == 2, r.stdout + r.stderr
+    err = r.stderr.strip().splitlines()
+    assert len(err) == 1 and (f"{sw}: variants[0] (full) with run.seed = 2 (its other seeds "
+                              f"compile): feeds[0]: region \"FILL\" holds only 765") in err[0], err
+    assert not out.exists()
