@@ -402,6 +402,8 @@ def _echo_variants(comparison_json: Path) -> None:
             return "—"
         return f"{s['mean']:.0f}" + ("" if s["sd"] is None else f" ± {s['sd']:.0f}")
 
+    typer.echo("variants over their replicates: runs with statistics (3 seeds or more) of those "
+               "run, seeds counted per run, indices as mean ± SD over the runs with statistics")
     typer.echo(f"{'variant':<24} {'runs':>8} {'seeds/run':>10} {'QFI [%]':>10} {'miss [%]':>10} "
                f"{'mult. [%]':>10}")
     for v in variants:

@@ -533,6 +533,10 @@ def test_runs_of_variants_no_longer_in_the_sweep_are_named(tmp_path):
     said = [ln for ln in r.stderr.splitlines() if "no longer in" in ln]
     assert len(said) == 1 and f"{out} holds 1 run of variants no longer in {sw} (rpm40.seed1)" in said[0]
     assert list(results(out)) == ["rpm20.seed1"] and (out / "rpm40.seed1" / "run.json").exists()
+    # the closing table says what its columns are
+    table = r.stdout[r.stdout.index("variants over their replicates"):].splitlines()
+    assert table[1].split()[:3] == ["variant", "runs", "seeds/run"]
+    assert table[2].startswith("rpm20 ") and " 0 of 1 " in table[2], table
 
 
 def test_every_replicate_is_checked_before_any_runs(tmp_path):
