@@ -9,8 +9,8 @@ sensor's geometry: the side whose normal points down (−y) — +1 for a line dr
 "down" falls back to the direction most crossings took (noted in `notes`). `direction` may also
 be +1 / −1 (that sign only), "majority", or 0 / "both". A seed is counted once, at its first
 crossing in that direction: one that bounces back up across a non-removing sensor and falls
-through again is not a second seed (`sensor.repeat_crossings` counts such crossings). Settings: forward speed v [km/h], and the
-nominal release rate r [seeds/s] — a seed wheel's n/60 · z (speed n [rpm], z cells per
+through again is not a second seed (`sensor.repeat_crossings` counts such crossings).
+Settings: forward speed v [km/h], and the nominal release rate r [seeds/s] — a seed wheel's n/60 · z (speed n [rpm], z cells per
 revolution), or `[report] release_rate` given for any meter (a belt's speed over its hole pitch, a
 slide's stroke rate), which then takes precedence.
 
@@ -65,10 +65,13 @@ __all__ = [
     "EDGE_FRACTION",
     "PHASE_CANDIDATES",
     "FEW_SPACINGS",
+    "STALL_PERIODS",
+    "record_end",
 ]
 
 BOUNDARY_TOL = 1e-9  # relative tolerance on x / Xr at the 0.5 and 1.5 boundaries
 FEW_FLOW_WINDOWS = 5  # a flow CV from fewer windows than this is noted as rough
+STALL_PERIODS = 5.0  # no seed in this many cell periods before the record's end: stopped delivering
 EDGE_FRACTION = 0.1  # an arrival within this fraction of T of a window edge is "near" it
 PHASE_CANDIDATES = 200
 FLOW_WINDOW_CELLS = 10  # default flow window [cell periods]
@@ -346,8 +349,9 @@ def compute_stats(
         standard: threshold table name (`reports.standards.STANDARDS`).
         flow_window: flow window [s]; default 10 cell periods.
         t_end: the end of the record [s] (the run's simulated time): the cells and flow windows
-            run to it, and a last arrival more than 1.5 cell periods before it is named
-            (`tail_gap_s`: the meter stopped delivering). None: the record ends at the last seed.
+            run to it, and a last arrival `STALL_PERIODS` (5) cell periods or more before it is
+            named (`tail_gap_s`: the meter stopped delivering; a miss or two at the end is not
+            that). None: the record ends at the last seed.
 
     Returns:
         a JSON-ready dict: status, settings, sensor, xr_m, cell_period_s, n_events, spacings
@@ -492,7 +496,7 @@ def compute_stats(
     stats["gbt6973"] = gbt
     end = float(t_end) if t_end is not None and n and float(t_end) > times[-1] else None
     stats["tail_gap_s"] = None
-    if end is not None and end - times[-1] > 1.5 * period * (1.0 + BOUNDARY_TOL):
+    if end is not None and end - times[-1] >= STALL_PERIODS * period:
         gap = end - times[-1]
         stats["tail_gap_s"] = gap
         notes.append(f"no seed crossed the sensor in the last {gap:.3g} s of the run "

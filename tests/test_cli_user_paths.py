@@ -491,9 +491,10 @@ def test_run_and_report_print_the_seeding_figures(tmp_path):
     unknown = [names[c["index"]] for c in st["checks"] if c["pass"] is None]
     verdict = f"fails on {', '.join(failed)}" if failed else "passes"
     verdict += f"; {', '.join(unknown)} n/a" if unknown else ""
-    # the synthetic run's frames go on after its last seed has fallen through
-    assert st["tail_gap_s"] > 0.5
-    verdict += f"; no seed in the last {st['tail_gap_s']:.3g} s: the meter stopped delivering"
+    # the synthetic run's frames go on after its last seed has fallen through (under 5 cell
+    # periods: not a stop)
+    if st["tail_gap_s"]:
+        verdict += f"; no seed in the last {st['tail_gap_s']:.3g} s: the meter stopped delivering"
     assert st["n_spacings"] >= 20  # no "only N spacings"
     cv = st["gbt6973"]["cv_qualified"]
     assert r.stdout.splitlines()[0] == (

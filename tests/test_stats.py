@@ -322,5 +322,21 @@ def test_a_meter_that_stops_delivering_is_named_and_its_empty_cells_counted():
     assert old["flow"]["n_windows"] == 1 and old["flow"]["cv"] is None
     assert s["flow"]["rate"] == pytest.approx([10.0, 4.0])
     assert s["flow"]["cv"] == pytest.approx(100 * np.std([10, 4], ddof=1) / 7)
-    # a record that ends within 1.5 periods of the last seed is a meter still sowing
-    assert compute_stats(_events(times), t_end=1.35 + 1.4 * T, **SETTINGS)["tail_gap_s"] is None
+    # a miss or two at the end is not a stop: under 5 periods the empty cells count, no more
+    short = compute_stats(_events(times), t_end=1.35 + 4.9 * T, **SETTINGS)
+    assert short["tail_gap_s"] is None and short["cells"]["counts"]["0"] == 4
+    assert not [n for n in short["notes"] if "no seed crossed" in n]
+
+
+def test_the_seeding_line_says_when_the_meter_stopped_delivering(tmp_path):
+    """The terminal's seeding line carries stats.json's tail_gap_s: the indices of a meter that
+    stopped half-way read as those of a good one."""
+    from seedsim.pipeline import seeding_summary
+
+    s = compute_stats(_events(0.05 + T * np.arange(25)), t_end=3.0, **SETTINGS)
+    (tmp_path / "stats.json").write_text(json.dumps(_strict_json(s)))
+    line = seeding_summary(tmp_path)
+    assert line.startswith("seeding: 25 seeds counted, QFI 100.0 %"), line
+    assert line.endswith(f"; no seed in the last {s['tail_gap_s']:.3g} s: the meter stopped "
+                         f"delivering)"), line
+    assert s["tail_gap_s"] == pytest.approx(3.0 - 2.45)
