@@ -670,25 +670,35 @@ def _wall_points(kind, params, spacing: float) -> np.ndarray:
 
 
 def _loop_walls(kind, params, joint, among) -> np.ndarray:
-    """(W,) bool: the walls of `among` on closed outlines, the 2-core of the joint graph: a wall is
-    pruned while one of its ends has no neighbour left (a full circle or ellipse has no ends and
-    stays). kind (W,), params (W, 8): as in `solver.model`; joint (W, 2, JOINT_MAX) int64: the
-    neighbours of `solver.walls.wall_joints`, -1 as padding; among (W,) bool: the walls to sort."""
-    keep = np.asarray(among, dtype=bool).copy()
+    """(W,) bool: the walls of `among` on simple closed outlines. First the 2-core of the joint
+    graph: a wall is pruned while one of its ends has no neighbour left (a tail; a full circle or
+    ellipse has no ends and stays). Then a wall with an end where three or more of what is left
+    meet (a spoke across a rim) is left out, and the rest pruned again: the even-odd count would
+    take the spoke for an outline, so such a part is only tested by its walls, as before.
+    kind (W,), params (W, 8): as in `solver.model`; joint (W, 2, JOINT_MAX) int64: the neighbours
+    of `solver.walls.wall_joints`, -1 as padding; among (W,) bool: the walls to sort."""
     span = np.where(kind == 1, params[:, 4] - params[:, 3], params[:, 6] - params[:, 5])
     closed = (kind != 0) & (span >= 2.0 * math.pi * (1.0 - 1e-12))
 
-    def loose(w) -> bool:  # an end with no neighbour left
-        if closed[w]:
-            return False
-        return any(not any(keep[v] for v in joint[w, e] if v >= 0) for e in (0, 1))
+    def core(keep):
+        def loose(w) -> bool:  # an end with no neighbour left
+            if closed[w]:
+                return False
+            return any(not any(keep[v] for v in joint[w, e] if v >= 0) for e in (0, 1))
 
-    todo = [int(w) for w in np.flatnonzero(keep)]
-    while todo:
-        w = todo.pop()
-        if keep[w] and loose(w):
-            keep[w] = False
-            todo.extend(int(v) for v in joint[w].ravel() if v >= 0 and keep[v])
+        todo = [int(w) for w in np.flatnonzero(keep)]
+        while todo:
+            w = todo.pop()
+            if keep[w] and loose(w):
+                keep[w] = False
+                todo.extend(int(v) for v in joint[w].ravel() if v >= 0 and keep[v])
+        return keep
+
+    keep = core(np.asarray(among, dtype=bool).copy())
+    branch = np.array([keep[w] and any(sum(1 for v in joint[w, e] if v >= 0 and keep[v]) > 1
+                                       for e in (0, 1)) for w in range(len(kind))], dtype=bool)
+    if branch.any():
+        keep = core(keep & ~branch)
     return keep
 
 

@@ -259,6 +259,12 @@ def test_loop_walls_keeps_closed_outlines_only():
     assert got.tolist() == [True] * 4 + [False] * 3 + [True, False]
     among = np.array([False] + [True] * 8)
     assert not _loop_walls(kind, params, joint, among)[:4].any()  # one side alone is no loop
+    # a spoke across the square (corner to corner) makes T joints: the even-odd count would take
+    # it for an outline, so the square is left to the wall test
+    spoke = np.vstack([params[:4], [[0, 0, 1, 1, 0, 0, 0, 0]]])
+    jk = np.zeros(5, dtype=np.int64)
+    j5, _, _ = wall_joints(jk, spoke)
+    assert not _loop_walls(jk, spoke, j5, np.ones(5, dtype=bool)).any()
 
 
 def test_birth_inside_a_turning_drum_is_not_delayed():
