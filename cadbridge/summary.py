@@ -63,7 +63,8 @@ def format_table(summary: dict) -> str:
     for name, d in summary["layers"].items():
         box = d["bbox"] or [float("nan")] * 4
         rows.append((
-            f"{name} ({hidden[name]})" if name in hidden else name, str(d["segments"]), str(d["arcs"]), str(d["elliptic_arcs"]),
+            f"{name} ({hidden[name]})" if name in hidden else name,
+            str(d["segments"]), str(d["arcs"]), str(d["elliptic_arcs"]),
             str(d["closed_loops"]), f"{d['length'] * 1e3:.3f}",
             *(f"{v * 1e3:.3f}" for v in box),
         ))

@@ -32,8 +32,8 @@ between a moving part and the casing, or driven by a moving part into the seed m
 meters crush or cut one. The kernel finishes that step (sensors and domain included) and
 returns; the driver takes the seed named by the watchdog out (status STATUS_JAMMED, compacted
 out like a sensor removal), logs it in `Result.jams` with the watchdog's message and what held
-it (`JAM_PINCH`, `JAM_PRESSED`, `JAM_SEEDS`), clears the failure and goes on. Only the first jam of a step is taken
-(another one is seen at the next step). More than `JAM_LIMIT` of the seeds born (and more than
+it (`JAM_PINCH`, `JAM_PRESSED`, `JAM_SEEDS`), clears the failure and goes on. Only the first jam
+of a step is taken (another one is seen at the next step). More than `JAM_LIMIT` of the seeds born (and more than
 `JAM_MIN`) jammed fails the run: that many points to a wrong stiffness or time step.
 
 Determinism: every step is the same function of the state whatever the chunking, births happen
