@@ -62,7 +62,7 @@ from solver.model import NORMAL_AREA, NORMAL_HERTZ, NORMAL_LINEAR, Model
 from solver.motion import _part_pose, part_pose, prepare_motion
 from solver.sensors import EV_COLS, _end_of_step
 from solver.shapes import _aabb_half_cs
-from solver.walls import JOINT_MAX, wall_joints
+from solver.walls import JOINT_MAX, full_curves, wall_joints
 from solver.state import (COUNTER_NAMES, DISC_ROW, N_COUNTERS, STATUS_ALIVE, STATUS_JAMMED,
                           STATUS_LEFT_DOMAIN, STATUS_REMOVED_SENSOR, STATUS_UNBORN, WARM_SIZE, Frame,
                           Lists, Live, Result)
@@ -677,8 +677,7 @@ def _loop_walls(kind, params, joint, among) -> np.ndarray:
     take the spoke for an outline, so such a part is only tested by its walls, as before.
     kind (W,), params (W, 8): as in `solver.model`; joint (W, 2, JOINT_MAX) int64: the neighbours
     of `solver.walls.wall_joints`, -1 as padding; among (W,) bool: the walls to sort."""
-    span = np.where(kind == 1, params[:, 4] - params[:, 3], params[:, 6] - params[:, 5])
-    closed = (kind != 0) & (span >= 2.0 * math.pi * (1.0 - 1e-12))
+    closed = full_curves(kind, params)
 
     def core(keep):
         def loose(w) -> bool:  # an end with no neighbour left

@@ -157,6 +157,7 @@ from solver.model import WALL_ARC, WALL_ELLIPSE_ARC, WALL_SEGMENT
 from solver.shapes import _F_local, _dir_derivs_inv, _grad_local, _support_local, check_shapes
 
 __all__ = ["wall_contact_batch", "wall_bbox", "wall_endpoints", "wall_tangents", "wall_joints",
+           "full_curves",
            "joint_kind", "WALL_MARCH_MAX", "WALL_MERGE_CHECK", "WALL_SCAN", "WALL_SCAN_CONE", "WALL_PROBE", "JOINT_TOL",
            "SMOOTH_JOINT_DEG", "JOINT_MAX", "JointError", "JOINT_SMOOTH", "JOINT_WEDGE_SELF",
            "JOINT_WEDGE_OTHER", "JOINT_CONCAVE", "JOINT_CONVEX", "JOINT_SMOOTH_KIND"]
@@ -1613,6 +1614,15 @@ class JointError(ValueError):
                          f"at most {JOINT_MAX + 1} walls may meet at one joint")
 
 
+def full_curves(wall_kind, wall_params) -> np.ndarray:
+    """(W,) bool: the walls that are a whole circle or ellipse (a span of 2 pi): they have no
+    ends. wall_kind (W,), wall_params (W, 8): as in ``solver.model``."""
+    kind = np.asarray(wall_kind)
+    p = np.asarray(wall_params, dtype=np.float64).reshape(-1, 8)
+    span = np.where(kind == WALL_ARC, p[:, 4] - p[:, 3], p[:, 6] - p[:, 5])
+    return (kind != WALL_SEGMENT) & (span >= _TWO_PI * (1.0 - 1e-12))
+
+
 def wall_joints(wall_kind, wall_params, wall_part=None, tol=JOINT_TOL):
     """Every other wall sharing each wall end (on the same part), for the engine's joint rule.
 
@@ -1638,10 +1648,7 @@ def wall_joints(wall_kind, wall_params, wall_part=None, tol=JOINT_TOL):
     W = len(kind)
     part = np.zeros(W, dtype=np.int64) if wall_part is None else np.asarray(wall_part, dtype=np.int64)
     ends = wall_endpoints(kind, p).reshape(-1, 2)
-    closed = np.zeros(W, dtype=bool)
-    closed[kind == WALL_ARC] = (p[kind == WALL_ARC, 4] - p[kind == WALL_ARC, 3]) >= _TWO_PI * (1.0 - 1e-12)
-    closed[kind == WALL_ELLIPSE_ARC] = ((p[kind == WALL_ELLIPSE_ARC, 6] - p[kind == WALL_ELLIPSE_ARC, 5])
-                                       >= _TWO_PI * (1.0 - 1e-12))
+    closed = full_curves(kind, p)
     joint = np.full((W, 2, JOINT_MAX), -1, dtype=np.int64)
     jend = np.full((W, 2, JOINT_MAX), -1, dtype=np.int64)
     flags = np.zeros((W, 2, JOINT_MAX), dtype=np.int64)
